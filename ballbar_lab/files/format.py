@@ -57,9 +57,10 @@ def round12(values) -> np.ndarray:
 
     Fast path: with ``m = rint(x * 10**k)`` (12 integer digits, ``|k| <= 22`` so ``10**k`` is
     exact) the result ``m / 10**k`` is one correctly rounded operation on exact operands, which is
-    what parsing the 12-digit decimal gives. Values whose scaled fraction lies within 1e-3 of
-    one half (where the scaling's own rounding could flip the digit), zeros, non-finite values
-    and magnitudes outside 1e-11..1e33 take the exact per-value path.
+    what parsing the 12-digit decimal gives. Zeros (of either sign) are their own rounding.
+    Values whose scaled fraction lies within 1e-3 of one half (where the scaling's own rounding
+    could flip the digit), non-finite values and magnitudes outside 1e-11..1e33 take the exact
+    per-value path.
     """
     x = np.asarray(values, dtype=float)
     flat = x.ravel()
@@ -84,9 +85,11 @@ def _round12_block(flat: np.ndarray) -> np.ndarray:
         m = np.rint(y)
         near_tie = np.abs(np.abs(y - np.floor(y)) - 0.5) < 1e-3
         out = np.where(up, m / scale, m * scale)
+    zero = ax == 0  # constant joints are whole columns of zeros: never the slow path
+    out[zero] = flat[zero]
     # a log10 off by one at a power of ten gives 13 (or 11) digits: redo those exactly
     digits_ok = (np.abs(m) <= 1e12) & (np.abs(m) >= 1e11)
-    slow = ~(fast & ~near_tie & digits_ok)
+    slow = ~((fast & ~near_tie & digits_ok) | zero)
     if slow.any():
         idx = np.flatnonzero(slow)
         out[idx] = [float(FLOAT_FORMAT % v) for v in flat[idx].tolist()]
