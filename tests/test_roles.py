@@ -132,13 +132,13 @@ def test_programs_are_refused_outside_that_robots_limits():
     assert joint_move_program(ur5, [0, -70, 70, 90, 90, 0], "wrist2", [90, 170], 5.0).n_points == 2
 
 
-@pytest.mark.parametrize("name, coarse", [("irb140", 0.5), ("ur5", 0.5), ("kr_class", 0.3)])
-def test_u_zero_sweep_finds_the_elbow_datum(name, coarse):
+@pytest.mark.parametrize("name", ["irb140", "ur5", "kr_class"])
+def test_u_zero_sweep_finds_the_elbow_datum(name):
     from ballbar_lab.procedures.contouring import find_u_zero
 
     arm = catalogue.robot(name)
     src = virtual_source(0, ErrorModel(datum_deg={arm.role("elbow"): -0.12}), robot=arm)
-    # the KR's ~1 m lever turns the paper's ±0.5° coarse circles beyond the sync window: ±0.3°
-    offsets = tuple(coarse * np.array([-1.0, -0.5, 0.0, 0.5, 1.0]))
-    r = find_u_zero(src, n_samples=1200, compensate_gear=False, coarse_offsets_deg=offsets)
+    # the coarse sweep sizes itself: the KR's circles would leave the sync window at ±0.5°
+    r = find_u_zero(src, n_samples=1200, compensate_gear=False)
+    assert r.coarse.offsets_deg[-1] == (0.3 if name == "kr_class" else 0.5)
     assert r.datum_error_deg == pytest.approx(-0.12, abs=0.002)

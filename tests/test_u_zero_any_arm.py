@@ -1,7 +1,8 @@
 """The U-zero workflow with gear compensation on every catalogue arm: the joint sweeps that measure
 the gear must set themselves up from the arm's geometry and roles alone (a long sweep within the
-gauge travel, a base ball the lever never reaches level), and the elbow datum must come out within
-0.002 deg."""
+gauge travel, a base ball the lever never reaches level, a base-ball move that misses by more than
+the travel), the coarse sweep must size itself to the arm, and the elbow datum must come out within
+0.002 deg on every one of ten seeds."""
 
 import numpy as np
 import pytest
@@ -10,22 +11,44 @@ from ballbar_lab.model import catalogue
 from ballbar_lab.model.errormodel import ErrorModel, GearError
 from ballbar_lab.procedures.contouring import find_u_zero
 from ballbar_lab.procedures.source import virtual_source
+from ballbar_lab.procedures.sweep_model import (PAPER_COARSE_OFFSETS_DEG, coarse_offsets_deg_for,
+                                                modelled_circle_mm)
 
-# ±0.3 deg: the paper's ±0.5 deg turns kr_class's circles out of the 12 mm travel
-COARSE_DEG = (-0.3, -0.15, 0.0, 0.15, 0.3)
+SEEDS = range(10)
 
 
-@pytest.mark.parametrize("name", catalogue.names())
-@pytest.mark.parametrize("seed", (0, 1))
-def test_u_zero_with_gear_compensation_on_every_arm(name, seed):
-    arm = catalogue.robot(name)
+def errors_for(arm, seed):
     shoulder, elbow = arm.role("shoulder"), arm.role("elbow")
     rng = np.random.default_rng(100 + seed)
     datum = float(rng.uniform(-0.12, 0.12))
     gear = GearError((72.0, 120.0), (0.004, 0.003), tuple(rng.uniform(0.0, 360.0, 2)))
-    errors = ErrorModel(datum_deg={elbow: datum}, gear={shoulder: gear, elbow: gear},
-                        backlash_deg={shoulder: 0.001, elbow: 0.001})
-    r = find_u_zero(virtual_source(seed, robot=arm, errors=errors), n_samples=1200, gear_joints=(shoulder, elbow),
-                    coarse_offsets_deg=COARSE_DEG, sweep_kw={"speed_deg_s": 4.0})
-    assert set(r.joint_sweeps) == {shoulder, elbow}
-    assert abs(r.datum_error_deg - datum) < 0.002
+    return datum, ErrorModel(datum_deg={elbow: datum}, gear={shoulder: gear, elbow: gear},
+                             backlash_deg={shoulder: 0.001, elbow: 0.001})
+
+
+@pytest.mark.parametrize("name", catalogue.names())
+def test_u_zero_with_gear_compensation_on_every_arm(name):
+    arm = catalogue.robot(name)
+    shoulder, elbow = arm.role("shoulder"), arm.role("elbow")
+    found, jogged = [], 0
+    for seed in SEEDS:
+        datum, errors = errors_for(arm, seed)
+        r = find_u_zero(virtual_source(seed, robot=arm, errors=errors), n_samples=1200,
+                        gear_joints=(shoulder, elbow), sweep_kw={"speed_deg_s": 4.0})
+        assert set(r.joint_sweeps) == {shoulder, elbow}
+        assert np.allclose(r.coarse.offsets_deg, coarse_offsets_deg_for(arm))
+        jogged += any("jogged" in t.message for t in r.joint_sweeps.values())
+        found.append(r.datum_error_deg - datum)
+    assert np.abs(found).max() < 0.002, np.round(found, 5)
+    if name == "fanuc_like":  # W's sweep moves the base ball 431 mm down and back: U's set-up can miss by more than the travel
+        assert jogged >= 1
+
+
+def test_coarse_sweep_is_the_papers_where_it_fits_and_narrower_where_not():
+    widths = {n: coarse_offsets_deg_for(catalogue.robot(n))[-1] for n in catalogue.names()}
+    assert widths == {"fanuc_like": 0.5, "irb140": 0.5, "kr_class": 0.3, "ur5": 0.5}
+    assert coarse_offsets_deg_for(catalogue.robot("fanuc_like")) == PAPER_COARSE_OFFSETS_DEG
+    # why kr_class is narrower: at 0.5 deg plus an unknown 0.12 deg its circle leaves the sync window
+    kr = catalogue.robot("kr_class")
+    _, length, _ = modelled_circle_mm(kr, ErrorModel(), 0.62, joint=kr.role("elbow"), n=180)
+    assert np.abs(length - 200.0).max() > 0.8 * 2.0

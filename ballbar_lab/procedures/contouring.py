@@ -12,7 +12,8 @@ The U-zero workflow (:func:`find_u_zero`), and why it is built this way:
    nearly symmetric: for the paper's sweep (±0.25, ±0.5 deg) the intersection bias the nominal
    model predicts is 0.0035–0.006 deg uncentred (the "few thousandths") and about 0.0004 deg
    centred.
-2. A coarse sweep (the paper's ±0.25 deg and ±0.5 deg) finds the V.
+2. A coarse sweep (the paper's ±0.25 deg and ±0.5 deg, narrower on an arm whose circles change
+   shape faster) finds the V.
 3. A fine sweep of arms 0.1–0.2 deg either side of the coarse estimate: far enough out that
    gear error, backlash and noise (tens of µm) are small against the V (0.38 mm and more), and
    narrow and symmetric so that the band's curvature adds almost no bias (it grows with the
@@ -35,8 +36,9 @@ shaft) this recovers the U zero to 0.0007 deg at worst over 24 seeds (rms 0.0003
 for all circles would give 0.014 deg; without compensation the error is typically 0.005–0.03 deg
 and the smallest band of the coarse sweep can be 0.1 deg away (``tests/test_procedures_contouring.py``,
 ``benchmarks/bench_u_zero.py``, which also shows the limits: sweep width and gear amplitude).
-Every catalogue arm, ±0.3 deg coarse sweep: within 0.0006 deg compensated, 0.002–0.006 deg
-uncompensated, two seeds each (``tests/test_u_zero_any_arm.py``).
+Every catalogue arm, with the coarse sweep sized to it (±0.5 deg, ±0.3 deg on kr_class:
+:func:`~ballbar_lab.procedures.sweep_model.coarse_offsets_deg_for`): within 0.0007 deg compensated
+over ten seeds each (``tests/test_u_zero_any_arm.py``).
 """
 
 from __future__ import annotations
@@ -47,18 +49,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._checks import finite_array, positive
-from ..analysis.compensation import circle_joint_angles, compensate, radial_effect_mm
-from ..analysis.fit import fit_circle
-from ..analysis.contour import CircleAnalysis, SweepWarning, UAxisSweep, analyse_circle, u_axis_sweep
+from ..analysis.compensation import circle_joint_angles, compensate
+from ..analysis.contour import CircleAnalysis, SweepWarning, UAxisSweep, u_axis_sweep
 from ..analysis.path_error import analyse_without_path_error, run_path_error
 from ..errors import FitError
-from ..model.inverse import PlanarChain
 from ..files.run import Run
 from ..model.link import LinkSetting
-from ..model.wrist_geometry import circle_joints
 from ..virtual.simulate import default_base_ball_mm
 from ..analysis.sync import PLANNED_SLOPE_FRACTION, slope_threshold_for, synchronise
 from .joint_sweep import circle_joint_sweeps
+from .sweep_model import (_basis, _elbow, _fixed, _pair, centre_shift_mm_per_deg, circle_band_mm,  # noqa: F401
+                          coarse_offsets_deg_for, modelled_circle_mm, modelled_sweep_bands_mm,
+                          predicted_sweep_bias_deg)
 
 __all__ = ["CircleTest", "circle_test", "centre_shift_mm_per_deg", "UZeroSweep", "u_zero_sweep",
            "predicted_sweep_bias_deg", "modelled_circle_mm", "circle_band_mm", "modelled_sweep_bands_mm", "UZeroResult", "find_u_zero"]
@@ -90,18 +92,6 @@ class CircleTest:
 
     def __repr__(self) -> str:
         return f"CircleTest(offset_deg={self.offset_deg:+.4f}, {self.analysis!r})"
-
-
-def _fixed(fixed_deg, nominal):
-    return dict(nominal.tool_down_deg() if fixed_deg is None else fixed_deg)
-
-
-def _pair(nominal, joints):
-    return circle_joints(nominal) if joints is None else tuple(joints)
-
-
-def _elbow(nominal, joint):
-    return nominal.role("elbow") if joint is None else joint
 
 
 def circle_test(source, *, centre_mm=None, radius_mm: float = 200.0, n_samples: int = 3600,
@@ -146,29 +136,6 @@ def circle_test(source, *, centre_mm=None, radius_mm: float = 200.0, n_samples: 
     # a chord program's own sag is known (meta["program"]["path_error"]): removed before the fit
     analysis = analyse_without_path_error(circle.angle_deg, circle.radius_mm, radius_mm, run_path_error(raw))
     return CircleTest(raw, circle, q, programmed, analysis)
-
-
-def centre_shift_mm_per_deg(nominal, centre_mm, radius_mm: float = 200.0, *, joint: str | None = None,
-                            joints=None, fixed_deg=None, n: int = 360) -> np.ndarray:
-    """Shift ``(3,)`` of the least-squares centre per degree of zero change of ``joint``.
-
-    Nominal model only: the programmed circle's commanded angles with the zero changed by
-    0.01 deg, lengths to the programmed centre, least-squares circle.
-    """
-    centre = finite_array(centre_mm, "centre_mm", shape=(3,))
-    joint, joints = _elbow(nominal, joint), _pair(nominal, joints)
-    angle = np.arange(n) * 360.0 / n
-    q = circle_joint_angles(nominal, angle, centre, radius_mm, joints=joints, fixed_deg=_fixed(fixed_deg, nominal))
-    step = 0.01
-    moved = nominal.with_datum_errors({joint: step})
-    length = np.linalg.norm(moved.tool_position_mm(q) - centre, axis=1)
-    shift = analyse_circle(angle, length, radius_mm).lsc_centre_mm / step
-    basis = _basis(nominal, joints, fixed_deg)
-    return shift @ basis
-
-
-def _basis(nominal, joints, fixed_deg):
-    return PlanarChain.of(nominal, _pair(nominal, joints), _fixed(fixed_deg, nominal)).basis
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -253,87 +220,6 @@ def u_zero_sweep(source, offsets_deg, *, centre_mm=None, radius_mm: float = 200.
 
 # ----------------------------------------------------------------------------- the workflow
 
-def predicted_sweep_bias_deg(nominal, offsets_deg, optimum_deg: float, *, centre_mm=None, radius_mm: float = 200.0,
-                             joint: str | None = None, fixed_deg=None, centring: bool = True, n: int = 720) -> float:
-    """Intersection bias the nominal model predicts for a sweep (pure datum error, no noise).
-
-    The physical arm is the nominal one with ``joint``'s datum at ``-optimum``; each circle is
-    centred as :func:`u_zero_sweep` centres it (or not, ``centring=False``). Returns
-    ``intersection - optimum`` (degrees).
-
-    Examples
-    --------
-    >>> from ballbar_lab.model.robot import fanuc_like
-    >>> paper = (-0.5, -0.25, 0.0, 0.25, 0.5)
-    >>> print(round(predicted_sweep_bias_deg(fanuc_like(), paper, 0.0), 4),
-    ...       round(predicted_sweep_bias_deg(fanuc_like(), paper, 0.0, centring=False), 4))
-    0.0003 0.0044
-    """
-    centre = (default_base_ball_mm(nominal) if centre_mm is None
-              else finite_array(centre_mm, "centre_mm", shape=(3,)))
-    angle = np.arange(n) * 360.0 / n
-    joint = _elbow(nominal, joint)
-    shift = centre_shift_mm_per_deg(nominal, centre, radius_mm, joint=joint, fixed_deg=fixed_deg)
-    bands = []
-    for a in finite_array(offsets_deg, "offsets_deg", ndim=1):
-        programmed = centre - shift * (a - optimum_deg) if centring else centre
-        q = circle_joint_angles(nominal, angle, programmed, radius_mm, joints=_pair(nominal, None),
-                                fixed_deg=_fixed(fixed_deg, nominal))
-        arm = nominal.with_datum_errors({joint: a - optimum_deg})
-        length = np.linalg.norm(arm.tool_position_mm(q) - centre, axis=1)
-        bands.append(analyse_circle(angle, length, radius_mm).band_mm)
-    return u_axis_sweep(offsets_deg, bands).optimum_offset_deg - optimum_deg
-
-
-def modelled_circle_mm(nominal, errors, offset_deg: float, *, joint: str, centre_mm=None, radius_mm: float = 200.0,
-                       fixed_deg=None, n: int = 720, shift_mm=None):
-    """One noise-free circle of a U-zero sweep on an arm with known ``errors`` (an ErrorModel).
-
-    For teaching and for bias studies, not for measurement. The circle is programmed about the
-    base ball ``centre_mm`` moved against the centre shift of its zero change relative to the
-    optimum ``-delta`` (as :func:`u_zero_sweep` centres it; ``shift_mm`` from
-    :func:`centre_shift_mm_per_deg`, computed if not given) and run by the arm with the zero of
-    ``joint`` changed by ``offset_deg`` (gear and backlash on the physical shaft). Returns
-    ``(angle_deg, radius_mm, compensated_mm)``: the link lengths, and the same after subtracting
-    the arm's own gear error and backlash as joint sweeps at the current zero would give them
-    (:meth:`ErrorModel.commanded_gear`), read at the circle's offset.
-    """
-    centre = (default_base_ball_mm(nominal) if centre_mm is None
-              else finite_array(centre_mm, "centre_mm", shape=(3,)))
-    shift = (centre_shift_mm_per_deg(nominal, centre, radius_mm, joint=joint, fixed_deg=fixed_deg)
-             if shift_mm is None else np.asarray(shift_mm, dtype=float))
-    a = float(offset_deg)
-    angle = np.arange(2 * n) * 360.0 / n    # two turns: the first settles the play, the second is kept
-    programmed = centre - shift * (a + float(errors.datum_deg.get(joint, 0.0)))
-    q = circle_joint_angles(nominal, angle, programmed, radius_mm, fixed_deg=_fixed(fixed_deg, nominal))
-    length = np.linalg.norm(errors.with_datum(joint, a).ball_position_mm(nominal, q) - centre, axis=1)
-    effect = radial_effect_mm(nominal, q, programmed, gear=errors.commanded_gear(), backlash_deg=errors.backlash_deg,
-                              zero_change_deg={joint: a})
-    return angle[n:] - 360.0, length[n:], (length - effect)[n:]
-
-
-def circle_band_mm(angle_deg, radius_mm) -> float:
-    """Error band about the least-squares centre (``analyse_circle``'s band, without the shape)."""
-    th = np.radians(angle_deg)
-    points = np.asarray(radius_mm)[:, None] * np.c_[np.cos(th), np.sin(th)]
-    return float(np.ptp(fit_circle(points, "geometric").residuals_mm))
-
-
-def modelled_sweep_bands_mm(nominal, errors, offsets_deg, *, joint: str, centre_mm=None, radius_mm: float = 200.0,
-                            fixed_deg=None, n: int = 720, compensated: bool = False) -> np.ndarray:
-    """Noise-free error bands ``(len(offsets_deg),)`` mm of a U-zero sweep on an arm with known
-    errors, raw or ``compensated`` (:func:`modelled_circle_mm` for each offset)."""
-    centre = (default_base_ball_mm(nominal) if centre_mm is None
-              else finite_array(centre_mm, "centre_mm", shape=(3,)))
-    shift = centre_shift_mm_per_deg(nominal, centre, radius_mm, joint=joint, fixed_deg=fixed_deg)
-    bands = []
-    for a in finite_array(offsets_deg, "offsets_deg", ndim=1):
-        angle, raw, comp = modelled_circle_mm(nominal, errors, a, joint=joint, centre_mm=centre, radius_mm=radius_mm,
-                                              fixed_deg=fixed_deg, n=n, shift_mm=shift)
-        bands.append(circle_band_mm(angle, comp if compensated else raw))
-    return np.array(bands)
-
-
 @dataclass(frozen=True, eq=False, repr=False)
 class UZeroResult:
     """The U zero found by the sweep workflow, with and without gear compensation."""
@@ -365,14 +251,16 @@ class UZeroResult:
                 f"model_bias_deg={self.model_bias_deg:+.5f})")
 
 
-def find_u_zero(source, *, coarse_offsets_deg=(-0.5, -0.25, 0.0, 0.25, 0.5),
+def find_u_zero(source, *, coarse_offsets_deg=None,
                 fine_offsets_deg=(-0.2, -0.15, -0.1, 0.1, 0.15, 0.2), radius_mm: float = 200.0,
                 n_samples: int = 3600, feedrate_mm_min: float = 1000.0, fixed_deg=None,
                 compensate_gear: bool = True, gear=None, backlash_deg=None, gear_joints=None,
                 sweep_margin_deg: float = 3.0, sweep_kw: dict | None = None) -> UZeroResult:
     """Find the optimum U zero change by the band's V (docs/method.md, "U datum sweep"), compensating gear error.
 
-    See the module docstring for the design. ``fine_offsets_deg`` are relative to the coarse
+    See the module docstring for the design. ``coarse_offsets_deg`` default to the paper's
+    ±0.25/±0.5 deg where the arm's circles stay in the sync window, narrower where they do not
+    (:func:`~ballbar_lab.procedures.sweep_model.coarse_offsets_deg_for`). ``fine_offsets_deg`` are relative to the coarse
     estimate (compensated when ``gear``/``backlash_deg`` are given up front, otherwise not).
     With ``compensate_gear`` and no ``gear`` given, joint sweeps of ``gear_joints`` measure the
     transmission error and backlash after the circles, at the reference zero. A ``gear`` given
@@ -398,6 +286,9 @@ def find_u_zero(source, *, coarse_offsets_deg=(-0.5, -0.25, 0.0, 0.25, 0.5),
     reference = circle_test(source, centre_mm=base, **kw)
     with warnings.catch_warnings(record=True) as caught:  # a lopsided coarse V is expected here
         warnings.simplefilter("always", SweepWarning)
+        if coarse_offsets_deg is None:
+            coarse_offsets_deg = coarse_offsets_deg_for(nominal, centre_mm=base, radius_mm=radius_mm,
+                                                        fixed_deg=fixed_deg)
         coarse = u_zero_sweep(source, coarse_offsets_deg, centre_mm=base, reference=reference, **kw)
     if coarse.sweep is None:
         raise FitError(f"the coarse sweep found no V: {coarse.message}")

@@ -19,7 +19,7 @@ import numpy as np
 
 from .._checks import finite_array, positive
 from ..analysis.compensation import circle_joint_angles
-from ..errors import InputError
+from ..errors import InputError, OutOfTravelError
 from ..analysis.gear import GearEstimate, estimate_gear
 from ..files.run import Run
 from ..model.link import EXTENSION_KIT_MM, FIXTURE_LENGTH_MM, LinkSetting, Transducer, link_for
@@ -199,6 +199,50 @@ def _aim(nominal, joint, pose0, base, offset_mm, free, *, min_lateral_mm, max_le
     return None
 
 
+def _jogged(nominal, joint, pose, base, offset_mm, free, length_mm):
+    """``pose`` with the ``free`` joints moved so that the ball is ``length_mm`` from the believed base
+    ball (same axis offset), or None where no pose within the joint limits does it."""
+    cols = [nominal.joint_index(j) for j in free]
+
+    def poses_of(x):
+        p = np.repeat(pose[None], len(x), axis=0)
+        p[:, cols] = x
+        return p
+
+    x = _newton(lambda y: _set_up_batch(nominal, joint, poses_of(y), base, offset_mm, length_mm)[0], pose[cols])
+    if x is None:
+        return None
+    out = poses_of(x[None])[0]
+    limits = np.array(nominal.limits_deg)
+    return out if np.all(out >= limits[:, 0]) and np.all(out <= limits[:, 1]) else None
+
+
+#: Jogs (mm along the link) tried when the link does not fit after a long base-ball move: the
+#: 12 mm travel leaves about +-4 mm around a probe, so 6 mm steps leave no gap.
+JOG_MM = (6.0, -6.0, 12.0, -12.0, 18.0, -18.0, 24.0, -24.0, 30.0, -30.0)
+
+
+def _seated_probe(source, joint, pose, length, link, probe_deg, jog_at, **move_kw):
+    """The placement probe at ``pose``, or, when the link does not fit there (the base ball is more
+    than the travel away from where it is believed, as after a long move), at the first pose
+    jogged along the link by :data:`JOG_MM` where it does — as an operator jogs the arm until the
+    bar seats. ``jog_at(length)`` gives the jogged pose or None. Returns (probe run, its pose, jog mm)."""
+    k = source.nominal.joint_index(joint)
+    tried = []
+    for jog in (0.0, *JOG_MM):
+        at = pose if jog == 0.0 else jog_at(length + jog)
+        if at is None:
+            continue
+        try:
+            return source.joint_move(at, joint, [at[k] - probe_deg, at[k] + probe_deg], link=link,
+                                     **move_kw), at, jog
+        except OutOfTravelError as exc:
+            tried.append(f"{jog:+g} mm: {exc}")
+    raise OutOfTravelError(f"the {joint} sweep's link does not seat within {max(JOG_MM):g} mm of the "
+                           f"believed base ball; tried " + "; ".join(tried[:3])
+                           + (f" (and {len(tried) - 3} more)" if len(tried) > 3 else ""))
+
+
 def _locate_base(nominal, run, joint, pose):
     """Base-ball position from a sweep: ``L^2 - |p|^2 = -2 p.b + k`` (linear), b in the plane."""
     point, axis, _, _ = _axis_geometry(nominal, joint, pose)
@@ -234,7 +278,10 @@ def joint_sweep(source, joint: str, range_deg, base_ball_mm, *, free=None, sensi
     sensitivity but not the length. Where the lever never lies level there (a short arm whose
     shoulder axis sits low, an elbow whose axis stays above the base ball) the base ball goes to
     the height a grid of poses serves best instead; the probes correct what that move misses. Short probe sweeps then locate the base ball (a linear fit,
-    as in gamma centring) and the set-up is corrected until within ``tolerance_mm``.
+    as in gamma centring) and the set-up is corrected until within ``tolerance_mm``. A long move
+    can miss by more than the travel (a few per cent of 400 mm is 8 mm): where the link does not
+    seat for a probe, the arm is jogged along the link in 6 mm steps until it does
+    (:data:`JOG_MM`), as an operator would.
 
     ``base_ball_mm`` is where the procedure believes the base ball is. The result's
     ``base_ball_mm`` is where it is believed to be afterwards.
@@ -314,11 +361,14 @@ def joint_sweep(source, joint: str, range_deg, base_ball_mm, *, free=None, sensi
         source.move_base_ball(target - belief)
         belief = target
     link = link_for(length)
-    placements = []
+    placements, jogs = [], []
     for _ in range(max_placements):
-        probe = source.joint_move(pose, joint, [pose[k] - probe_deg, pose[k] + probe_deg], link=link,
-                                  speed_deg_s=speed_deg_s, interval_s=interval_s, procedure="joint_sweep",
-                                  purpose="placement")
+        probe, pose, jog = _seated_probe(
+            source, joint, pose, length, link, probe_deg,
+            lambda to, b=belief: _jogged(nominal, joint, pose, b, offset, free, to),
+            speed_deg_s=speed_deg_s, interval_s=interval_s, procedure="joint_sweep", purpose="placement")
+        if jog:
+            jogs.append(jog)
         found = _locate_base(nominal, probe, joint, pose)
         placements.append(found - belief)
         if np.linalg.norm(found - belief) <= tolerance_mm:
@@ -343,7 +393,8 @@ def joint_sweep(source, joint: str, range_deg, base_ball_mm, *, free=None, sensi
         belief = start.copy()
     msg = (f"base ball {offset:.1f} mm off the {joint} axis, link {length:.3f} mm, pose "
            f"{', '.join(f'{j}={pose[nominal.joint_index(j)]:.2f}' for j in free)} deg, "
-           f"{len(placements)} probe(s){f', base ball moved to height {target[2]:.1f} mm and back' if moved else ''}; "
+           f"{len(placements)} probe(s){f', base ball moved to height {target[2]:.1f} mm and back' if moved else ''}"
+           f"{''.join(f', jogged {j:+g} mm along the link to seat it' for j in jogs)}; "
            f"{est.message}")
     return JointSweepTest(joint, run, est, belief, tuple(placements), msg)
 
