@@ -96,14 +96,15 @@ def test_one_shot_recovers_every_datum_over_ten_seeds(arm):
 
 
 @pytest.mark.parametrize("arm", ROBOTS[:4], ids=lambda r: r.name)
-def test_beta_trammel_finds_the_bend_datum(arm):
+def test_beta_trammel_finds_the_bend_datum_over_ten_seeds(arm):
     setup = trammel_setup(arm)
     bend = arm.role("wrist_bend")
-    for seed, datum in ((1, 0.3), (2, -0.2)):
+    for seed in range(10):
+        datum = float(np.random.default_rng(200 + seed).uniform(-0.3, 0.3))
         src = virtual_source(seed, ErrorModel(datum_deg={bend: datum}), setup.base_ball_mm, robot=arm)
         r = beta_trammel_procedure(src, setup, plan_link(setup.link_length_mm - 3, setup.link_length_mm + 3).link,
                                    offset=0.0, remaster=False, n_samples=720)
-        assert r.datum_error_deg == pytest.approx(datum, abs=0.001)
+        assert r.datum_error_deg == pytest.approx(datum, abs=0.001), seed
         assert r.remastering_deg == {bend: pytest.approx(-r.datum_error_deg)}
 
 
