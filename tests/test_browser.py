@@ -22,6 +22,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+from contextlib import contextmanager
 from pathlib import Path
 
 import nbformat
@@ -155,9 +156,10 @@ def lab(request, tmp_path):
         log.close()
 
 
-def test_widget_notebook_in_jupyterlab(lab):
-    url, notebook = lab
-    case = CASES[notebook]
+@contextmanager
+def run_all_cells(url: str, notebook: str):
+    """A headless Chromium page on ``url`` after Run All has been clicked; the screenshot of the
+    page as it is at the end goes to ``test-artifacts/`` (also when the test fails)."""
     if not Path(CHROMIUM).exists():
         _unavailable(f"{CHROMIUM} is missing (apt-get install chromium)")
     try:
@@ -177,37 +179,43 @@ def test_widget_notebook_in_jupyterlab(lab):
                 page.locator(".jp-StatusBar-Widget", has_text="| Idle").first.wait_for()
                 page.locator(".lm-MenuBar-item", has_text="Run").first.click()
                 page.get_by_text("Run All Cells", exact=True).click()
-
-                # the notebook's first panel result and the slider, once Run All has reached them
-                result = page.locator(".ballbar-result").first
-                slider = page.locator(".widget-slider", has_text=case["slider"]).first
-                slider.wait_for(timeout=case["timeout_ms"])
-                handle = slider.locator(".noUi-handle")
-                page.wait_for_function(
-                    "([el, want]) => Math.abs(parseFloat(el.getAttribute('aria-valuetext')) - want) < 1e-9",
-                    arg=[handle.element_handle(), case["after_run_all"]], timeout=case["timeout_ms"])
-                before = case["expected_text"](case["after_run_all"])
-                page.wait_for_function("([el, s]) => el.innerText.includes(s)",
-                                       arg=[result.element_handle(), before], timeout=case["timeout_ms"])
-
-                slider.scroll_into_view_if_needed()
-                handle.focus()
-                for _ in range(case["presses"]):
-                    handle.press(case["key"])
-                new_value = float(handle.get_attribute("aria-valuetext"))  # aria-valuenow is rounded
-                assert new_value != case["after_run_all"]
-                after = case["expected_text"](new_value)
-                # the kernel answers the slider once the cells queued by Run All are done
-                page.wait_for_function("([el, s]) => el.innerText.includes(s)",
-                                       arg=[result.element_handle(), after], timeout=case["timeout_ms"])
-                text = result.inner_text()
+                yield page
             finally:
                 page.screenshot(path=str(shot))
         finally:
             browser.close()
+    assert shot.stat().st_size > 10_000
+
+
+def test_widget_notebook_in_jupyterlab(lab):
+    url, notebook = lab
+    case = CASES[notebook]
+    with run_all_cells(url, notebook) as page:
+        # the notebook's first panel result and the slider, once Run All has reached them
+        result = page.locator(".ballbar-result").first
+        slider = page.locator(".widget-slider", has_text=case["slider"]).first
+        slider.wait_for(timeout=case["timeout_ms"])
+        handle = slider.locator(".noUi-handle")
+        page.wait_for_function(
+            "([el, want]) => Math.abs(parseFloat(el.getAttribute('aria-valuetext')) - want) < 1e-9",
+            arg=[handle.element_handle(), case["after_run_all"]], timeout=case["timeout_ms"])
+        before = case["expected_text"](case["after_run_all"])
+        page.wait_for_function("([el, s]) => el.innerText.includes(s)",
+                               arg=[result.element_handle(), before], timeout=case["timeout_ms"])
+
+        slider.scroll_into_view_if_needed()
+        handle.focus()
+        for _ in range(case["presses"]):
+            handle.press(case["key"])
+        new_value = float(handle.get_attribute("aria-valuetext"))  # aria-valuenow is rounded
+        assert new_value != case["after_run_all"]
+        after = case["expected_text"](new_value)
+        # the kernel answers the slider once the cells queued by Run All are done
+        page.wait_for_function("([el, s]) => el.innerText.includes(s)",
+                               arg=[result.element_handle(), after], timeout=case["timeout_ms"])
+        text = result.inner_text()
     assert after in text and before not in text
     assert re.search(case["pattern"], text)
-    assert shot.stat().st_size > 10_000
 
 
 def test_missing_browser_skips_or_fails_on_request(monkeypatch):
@@ -221,48 +229,24 @@ def test_missing_browser_skips_or_fails_on_request(monkeypatch):
 
 @pytest.mark.parametrize("lab", [DESIGN_NOTEBOOK], indirect=True)
 def test_design_panel_in_jupyterlab(lab):
-    url, _notebook = lab
-    if not Path(CHROMIUM).exists():
-        _unavailable(f"{CHROMIUM} is missing (apt-get install chromium)")
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        _unavailable("playwright is not installed (pip install playwright)")
-    ARTIFACTS.mkdir(exist_ok=True)
-    shot = ARTIFACTS / f"browser_{Path(DESIGN_NOTEBOOK).stem}.png"
+    url, notebook = lab
     before = design_text(DESIGN_AFTER_RUN_ALL)
     after = design_text(DESIGN_AFTER_RUN_ALL + (DESIGN_CLICK,))
     assert before != after
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-        try:
-            page = browser.new_page(viewport={"width": 1400, "height": 1000})
-            page.set_default_timeout(30_000)
-            try:
-                page.goto(url)
-                page.locator(".jp-Notebook .jp-Cell").first.wait_for()
-                page.locator(".jp-StatusBar-Widget", has_text="| Idle").first.wait_for()
-                page.locator(".lm-MenuBar-item", has_text="Run").first.click()
-                page.get_by_text("Run All Cells", exact=True).click()
-
-                result = page.locator(".ballbar-result").first
-                result.wait_for(timeout=300_000)  # the cells before the panel run a few trammels
-                page.wait_for_function("([el, s]) => el.innerText.includes(s)",
-                                       arg=[result.element_handle(), before], timeout=300_000)
-                box = page.locator(".widget-checkbox", has_text=f"{DESIGN_CLICK} free").first
-                checkbox = box.locator("input[type=checkbox]")
-                assert checkbox.is_checked()
-                checkbox.uncheck()
-                page.wait_for_function("([el, s]) => el.innerText.includes(s)",
-                                       arg=[result.element_handle(), after])
-                text = result.inner_text()
-                alpha_checked = page.locator(".widget-checkbox", has_text="alpha free").first.locator(
-                    "input[type=checkbox]").is_checked()
-            finally:
-                page.screenshot(path=str(shot))
-        finally:
-            browser.close()
+    with run_all_cells(url, notebook) as page:
+        result = page.locator(".ballbar-result").first
+        result.wait_for(timeout=300_000)  # the cells before the panel run a few trammels
+        page.wait_for_function("([el, s]) => el.innerText.includes(s)",
+                               arg=[result.element_handle(), before], timeout=300_000)
+        box = page.locator(".widget-checkbox", has_text=f"{DESIGN_CLICK} free").first
+        checkbox = box.locator("input[type=checkbox]")
+        assert checkbox.is_checked()
+        checkbox.uncheck()
+        page.wait_for_function("([el, s]) => el.innerText.includes(s)",
+                               arg=[result.element_handle(), after])
+        text = result.inner_text()
+        alpha_checked = page.locator(".widget-checkbox", has_text="alpha free").first.locator(
+            "input[type=checkbox]").is_checked()
     assert after in text and before not in text
     assert not alpha_checked and f"{DESIGN_CLICK} " not in text.split("predicted std:")[1]
     assert re.search(r"beta \d+\.\d{2} µdeg", text)
-    assert shot.stat().st_size > 10_000
