@@ -1,4 +1,5 @@
-"""The ``ballbar-lab`` command: simulate, import, analyse, demo, calibrate, report, acquire, replay, program, corrections.
+"""The ``ballbar-lab`` command: simulate, import, analyse, demo, calibrate, design, report, acquire, replay, program,
+corrections.
 
 One module per subcommand; each registers its parser with ``register(subparsers)`` and imports
 what it needs only when it runs. Numbers printed are rounded so that the output is stable and
@@ -11,10 +12,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import acquire, analyse, calibrate, corrections, demo, import_file, notebooks, program, report, simulate
+from . import (acquire, analyse, calibrate, corrections, demo, design, import_file, notebooks, program, report,
+               simulate)
 from ._common import EXIT_INTERRUPTED, Parser, run_guarded
 
-COMMANDS = (simulate, import_file, analyse, demo, calibrate, notebooks, report, acquire, program, corrections)
+COMMANDS = (simulate, import_file, analyse, demo, calibrate, design, notebooks, report, acquire, program, corrections)
 
 DESCRIPTION = ("Measure and correct the accuracy of a robot with a ball-bar link, on the virtual robot "
                "or a real gauge.")
