@@ -101,7 +101,8 @@ def teach_circle_centre(source) -> None:
 def offset_u_equivalent_deg(nominal, offset_mm: float) -> float:
     """U zero change that moves the circle's ball as the beta–gamma offset ``s`` does (deg).
 
-    Nominal model at the teach pose: the ball's displacement ``dp`` for ``a_mm.gamma = −s``
+    Nominal model at the teach pose: the ball's displacement ``dp`` for the roll row's ``a_mm`` an
+    offset s is (−s on the paper's arm, :meth:`~ballbar_lab.procedures.trammel.TrammelSetup.offset_parameters`)
     projected on U's column of the Jacobian, ``J_U · dp / |J_U|²``.
 
     >>> from ballbar_lab.model.robot import fanuc_like
@@ -109,7 +110,7 @@ def offset_u_equivalent_deg(nominal, offset_mm: float) -> float:
     -0.00117
     """
     q = circle_teach_pose_deg(nominal)
-    moved = nominal.with_parameters({f"a_mm.{nominal.role('wrist_roll')}": -float(offset_mm)}, add=True)
+    moved = nominal.with_parameters(trammel_setup(nominal).offset_parameters(offset_mm), add=True)
     dp = moved.tool_position_mm(q) - nominal.tool_position_mm(q)
     j_u = nominal.jacobian_mm_per_deg(q[None])[0][:, nominal.joint_index(nominal.role("elbow"))]
     return float(j_u @ dp / (j_u @ j_u))
@@ -151,7 +152,7 @@ class CalibrationReport:
 
     @property
     def offset_mm(self) -> float:
-        """The beta–gamma offset s (the model's ``a_mm.gamma`` is −s)."""
+        """The beta–gamma offset s (the model's ``a_mm.gamma`` is −s on the paper's arm)."""
         return float(self.wrist.beta.trammel.offset_mm)
 
     @property
@@ -216,7 +217,7 @@ class CalibrationReport:
         """Every error: truth (simulator), found, difference, remastering applied, left after.
 
         One row per joint datum (all joints, found or not), per geometry error (the offset as
-        ``a_mm.gamma`` = −s), per gear error and backlash. Gear rows are rms values over the
+        the roll row's ``a_mm``, −s on the paper's arm), per gear error and backlash. Gear rows are rms values over the
         after circle's commanded angles of that joint, their difference the rms of found − truth.
         """
         truth, left = self.truth, self.as_left
@@ -229,12 +230,14 @@ class CalibrationReport:
                 note += f"; includes the offset's {self.offset_u_equivalent_deg:+.5f}"
             rows.append((f"datum {j}", "deg", given, found, found - given, self.remastering_deg.get(j, 0.0),
                          left.datum_deg.get(j, 0.0) if left else np.nan, note))
-        offset_name = f"a_mm.{self.nominal.role('wrist_roll')}"
+        setup = trammel_setup(self.nominal)
+        (offset_name, offset_found), = setup.offset_parameters(self.offset_mm).items()
+        s_is = f"{'-' if setup.a_mm_per_offset < 0 else ''}{offset_name}"
         geometry = dict.fromkeys([offset_name, *(truth.geometry if truth else ())])
         for name in geometry:
             given = truth.geometry.get(name, 0.0) if truth else np.nan
-            found = -self.offset_mm if name == offset_name else np.nan
-            note = (f"offset trammel (s = -{offset_name}); a length: no zero removes it" if name == offset_name
+            found = offset_found if name == offset_name else np.nan
+            note = (f"offset trammel (s = {s_is}); a length: no zero removes it" if name == offset_name
                     else NOT_SEEN)
             rows.append((f"geometry {name}", "mm", given, found, found - given, np.nan,
                          left.geometry.get(name, 0.0) if left else np.nan, note))
@@ -330,7 +333,7 @@ def one_shot_identification(source, *, offset_mm: float = 0.0, n_samples: int = 
                                           interval_s=(hi - lo) / speed / n_samples,
                                           procedure="gamma_turn" if role == "wrist_roll" else "joint_sweep"))
     model = (nominal if not offset_mm else
-             nominal.with_parameters({f"a_mm.{nominal.role('wrist_roll')}": -float(offset_mm)}, add=True))
+             nominal.with_parameters(trammel_setup(nominal).offset_parameters(offset_mm), add=True))
     fit = identify_runs(model, runs, None, [t.base_ball_mm for t in plan], plan.free)
     return fit, runs
 

@@ -124,6 +124,10 @@ class TrammelSetup:
     bend_minus_deg: float = -90.0
     sign: float = 1.0
     flange_per_deg: float = 0.0
+    #: The model's ``a_mm`` of the roll row per mm of the offset s the offset trammel measures:
+    #: −1 on the paper's arm, +1 where the roll frame's x axis points along the ball's arm at the
+    #: first bend angle (irb140, kr_class, ur5); from the model (:func:`trammel_setup`).
+    a_mm_per_offset: float = -1.0
 
     @property
     def roll(self) -> str:
@@ -136,6 +140,10 @@ class TrammelSetup:
     @property
     def bend_plus_deg(self) -> float:
         return float(self.pose_deg[self.nominal.joint_index(self.bend)])
+
+    def offset_parameters(self, offset_mm: float) -> dict:
+        """The model parameter an offset s is (``{"a_mm.<roll>": a_mm_per_offset · s}``)."""
+        return {f"a_mm.{self.roll}": self.a_mm_per_offset * float(offset_mm)}
 
     def circle_centre_mm(self, axial_mm: float = 0.0) -> np.ndarray:
         """Point of the roll axis in the ball circle's plane, moved ``axial_mm`` along the axis (away
@@ -175,7 +183,26 @@ def trammel_setup(nominal: RobotModel | None = None, link_length_mm: float = 352
     o, R = _frame3(model, pose)
     ahead = 1.0 if z_c >= 0 else -1.0  # the wrist lies on this side of the roll's frame origin
     return TrammelSetup(model, pose, o + (z_c + ahead * h) * R[:, 2], h, rho, geo.arm_mm, geo.lateral_mm, length,
-                        geo.bend_minus_deg, geo.sign, geo.flange_per_deg)
+                        geo.bend_minus_deg, geo.sign, geo.flange_per_deg,
+                        _a_mm_per_offset(model, pose, geo))
+
+
+def _a_mm_per_offset(model: RobotModel, pose: np.ndarray, geo) -> float:
+    """How the roll row's ``a_mm`` maps onto the offset s the trammel reads (±1, by the model).
+
+    s is what A − B = r(second bend) − r(first bend) gives (:func:`ballbar_lab.analysis.trammel.offset_error`);
+    a small ``a_mm`` of the roll row changes those ball radii, and its sign against s depends on how
+    the roll frame's x axis lies against the ball's arm.
+    """
+    bend, step = model.role("wrist_bend"), 1e-3
+    moved = model.with_parameters({f"a_mm.{model.role('wrist_roll')}": step}, add=True)
+    r_plus, r_minus = (_ball_polar(moved, _with(pose, moved, {bend: b}))[0]
+                       for b in (geo.bend_plus_deg, geo.bend_minus_deg))
+    s = tr.offset_error(r_minus - r_plus, geo.arm_mm, geo.lateral_mm)
+    if abs(s) < 0.5 * step:
+        raise PlanError(f"robot {model.name!r}: the roll row's a_mm does not move the ball's radius about the "
+                        f"{model.role('wrist_roll')} axis; the offset trammel cannot see the beta-gamma offset")
+    return float(np.round(step / s, 6))
 
 
 @dataclass(frozen=True, eq=False)

@@ -54,7 +54,8 @@ class OffsetResult:
     """Offset trammel: minimum lengths at beta ±90° with the base ball beside the gamma axis.
 
     ``difference_mm`` is A − B = Lmin(+90°) − Lmin(−90°); ``offset_mm`` the beta–gamma offset s
-    (signed so that beta datum = θi + θj; ``a_mm.gamma`` of the model is −s).
+    (signed so that beta datum = θi + θj; the model's roll-row ``a_mm`` is
+    ``setup.offset_parameters(s)``: −s on the paper's arm).
     """
 
     pose_deg: np.ndarray
@@ -286,9 +287,9 @@ def gamma_datum_procedure(source, setup: TrammelSetup, link: LinkSetting, *, bet
     the base ball ≈ ℓ·Δ off the axis, ℓ its distance from the U axis.
     """
     model = setup.nominal
-    # s enters as the roll row's a_mm = -s (the paper's arm's convention, docs/method.md "Trammel")
+    # s enters as the roll row's a_mm, -s on the paper's arm (docs/method.md "Trammel"), signed by the model
     corrected = model.with_parameters({f"datum_deg.{setup.bend}": float(beta_datum_deg),
-                                       f"a_mm.{setup.roll}": -float(offset_mm)}, add=True)
+                                       **setup.offset_parameters(offset_mm)}, add=True)
     rho, phase, _ = _ball_polar(corrected, setup.pose_deg)
     base = setup.circle_centre_mm(setup.axial_mm if axial_mm is None else axial_mm)
     elbow = model.role("elbow")
