@@ -9,12 +9,18 @@ computing only from the Runs it records and the nominal model:
    offset trammel (s), remaster beta by −(θi + θj) and measure both lengths again, the gamma
    datum trammel, remaster gamma;
 2. **U zero**: teach the circle centre again, the U sweep with gear compensation from joint
-   sweeps of U and W (:func:`~ballbar_lab.procedures.contouring.find_u_zero`), remaster U;
+   sweeps of U and W (:func:`~ballbar_lab.procedures.contouring.find_u_zero`), remaster U; the
+   coarse sweep is the paper's ±0.5° where the arm's circles stay inside the sync window, narrower
+   on a longer lever (:func:`~ballbar_lab.procedures.u_sweep_plan.coarse_u_offsets_deg`; kr_class);
 3. **as left**: teach again (the joint sweeps moved the base ball), one circle (the *after*
    circle); the tripod back on the gamma axis, centred, and the checks repeated: Link 1 − Link 2
    must be the offset's effect alone, the beta and gamma trammels must read ≈ 0;
 4. optionally (``identify=True``) the one-shot identification of all six datums as left
    (:func:`one_shot_identification`): what remains, theta, W and alpha included.
+
+Any arm with the roles and a roll–bend wrist whose axes meet runs the same route (the catalogue's
+four, ``tests/test_calibrate_any_robot.py``); a wrist without that geometry is refused by the
+trammel set-up with the reason (:func:`~ballbar_lab.model.wrist_geometry.trammel_geometry`).
 
 What the paper's route cannot see: the datums of theta, W and alpha (none of its runs moves
 them in a way that changes the link length differently from a set-up change; an alpha datum
@@ -49,11 +55,12 @@ import pandas as pd
 from ._checks import finite_array
 from .identification.design import recommended_tests
 from .model.errormodel import ErrorModel
-from .errors import InputError, PlanError
+from .errors import InputError
 from .identification.identify import IdentifyResult, identify_runs
 from .analysis.compensation import compensate
 from .analysis.contour import analyse_circle
 from .procedures.contouring import CircleTest, UZeroResult, circle_test, find_u_zero
+from .procedures.u_sweep_plan import coarse_u_offsets_deg, sized_coarse_offsets_deg  # noqa: F401 - re-exported
 from .procedures.trammel import GammaCentringResult, gamma_centring_procedure, set_link_procedure, trammel_setup
 from .procedures.wrist import (BetaTrammelResult, GammaDatumResult, WristTrammelResult, beta_trammel_procedure,
                                gamma_datum_procedure, wrist_trammel)
@@ -114,56 +121,6 @@ def offset_u_equivalent_deg(nominal, offset_mm: float) -> float:
     dp = moved.tool_position_mm(q) - nominal.tool_position_mm(q)
     j_u = nominal.jacobian_mm_per_deg(q[None])[0][:, nominal.joint_index(nominal.role("elbow"))]
     return float(j_u @ dp / (j_u @ j_u))
-
-
-#: The paper's coarse U sweep (deg): ±0.25 and ±0.5 about the zero as found.
-PAPER_COARSE_DEG = (-0.5, -0.25, 0.0, 0.25, 0.5)
-
-
-def u_circle_scale(nominal) -> tuple:
-    """``(window_mm, k, b)``: the sync window about the nominal radius, and per degree of U zero off
-    the optimum the largest deviation ``k`` (mm/deg) of a centred 200 mm circle and its band ``b``
-    (mm/deg), by the nominal model."""
-    import inspect
-
-    from .analysis.sync import synchronise
-    from .procedures.contouring import circle_band_mm, modelled_circle_mm
-
-    window = inspect.signature(synchronise).parameters["window_mm"].default
-    angle, raw, _ = modelled_circle_mm(nominal, ErrorModel(), 0.5, joint=nominal.role("elbow"), n=360)
-    return float(window), 2.0 * float(np.max(np.abs(raw - 200.0))), 2.0 * circle_band_mm(angle, raw)
-
-
-def coarse_u_offsets_deg(nominal, datum_deg: float = 0.3, *, fraction: float = 0.9) -> tuple:
-    """The paper's coarse U offsets (±0.25, ±0.5°), narrowed where this arm's circles would leave the sync window.
-
-    The sync finds a circle only while its lengths stay within the window (2 mm) of the nominal
-    radius; a circle ``x`` deg off the optimum deviates by about ``k·x`` (:func:`u_circle_scale`).
-    For a U datum error up to ``datum_deg`` the half-width is ``w = min(0.5, fraction · window / k −
-    |datum|)``; PlanError when that no longer straddles the optimum (``w < 1.5 |datum|``).
-
-    >>> from ballbar_lab.model import catalogue
-    >>> coarse_u_offsets_deg(catalogue.robot("fanuc_like")), coarse_u_offsets_deg(catalogue.robot("kr_class"), 0.12)
-    ((-0.5, -0.25, 0.0, 0.25, 0.5), (-0.391, -0.196, 0.0, 0.196, 0.391))
-    """
-    window, k, _ = u_circle_scale(nominal)
-    datum = abs(float(datum_deg))
-    w = min(0.5, fraction * window / k - datum)
-    if w < 1.5 * datum:
-        raise PlanError(f"a U datum error of {datum:.2f} deg is too large for the coarse U sweep on {nominal.name!r}: its "
-                        f"circles would leave the {window:g} mm sync window ({k:.2f} mm per deg off the optimum); "
-                        "remaster U roughly first, or pass u_zero_kw={'coarse_offsets_deg': ...}")
-    return PAPER_COARSE_DEG if w >= 0.5 else tuple(round(w * f, 3) + 0.0 for f in (-1.0, -0.5, 0.0, 0.5, 1.0))
-
-
-def _coarse_offsets(rec, n_samples: int) -> tuple:
-    """The coarse U sweep for this arm: sized for any datum up to 0.3 deg where that fits, otherwise
-    for the datum a first circle's band shows (``|δ| ≈ band / b``, :func:`u_circle_scale`)."""
-    try:
-        return coarse_u_offsets_deg(rec.nominal)
-    except PlanError:
-        probe = circle_test(rec, n_samples=n_samples)
-        return coarse_u_offsets_deg(rec.nominal, probe.analysis.band_mm / u_circle_scale(rec.nominal)[2])
 
 
 def _rms(x) -> float:
@@ -440,7 +397,7 @@ def calibrate(source, *, placement_mm: float = 1.0, n_samples: int = 3600, turn_
     teach_circle_centre(source)
     u_kw = dict(u_zero_kw or {})
     if "coarse_offsets_deg" not in u_kw:
-        u_kw["coarse_offsets_deg"] = _coarse_offsets(rec, n_samples)
+        u_kw["coarse_offsets_deg"] = sized_coarse_offsets_deg(rec, n_samples)
     u_zero = find_u_zero(rec, n_samples=n_samples, **u_kw)
     elbow = source.nominal.role("elbow")
     source.change_zero(elbow, u_zero.optimum_offset_deg)

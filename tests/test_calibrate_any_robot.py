@@ -8,7 +8,8 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from ballbar_lab.calibration import coarse_u_offsets_deg, calibrate
+from ballbar_lab.calibration import calibrate
+from ballbar_lab.procedures.u_sweep_plan import coarse_u_offsets_deg
 from ballbar_lab.errors import PlanError
 from ballbar_lab.model import catalogue
 from ballbar_lab.model.errormodel import ErrorModel

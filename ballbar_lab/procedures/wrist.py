@@ -10,7 +10,8 @@ centred on the gamma axis; the beta datum is θi + θj, θj from the beta–gamm
 Offset trammel: rather than carry the base ball half a metre by hand (a 2 % placement error
 there is ~10 mm, beyond the gauge's travel), the arm is moved (W and U) so that the centred base
 ball lies beside the gamma axis, in the plane of the ball circle, a distance ``D = L_mid + ρ``
-from the axis; only relative geometry matters, and A − B does not depend on D.
+from the axis; only relative geometry matters, and A − B does not depend on D. Where the roll axis
+is parallel to W and U (the UR wrist) the base joint joins them to slide the ball along the axis.
 
 Gamma datum: gamma turns at U0 ± Δ; the base ball's offset moves along a direction the nominal
 model knows, and the fitted offsets see it rotated by the gamma datum error.
