@@ -78,7 +78,7 @@ def assert_no_step_skipped(report, arm):
 
 def test_offset_sign_follows_the_model():
     """s is the roll row's -a_mm on the paper's arm and +a_mm on the others (their roll frame's x axis
-    points along the ball's arm); a 15 um a_mm must come back as itself through the trammel's s."""
+    points along the ball's arm); the every-arm test above checks the found a_mm against the given."""
     signs = {name: trammel_setup(catalogue.robot(name)).a_mm_per_offset for name in catalogue.names()}
     assert signs == {"fanuc_like": -1.0, "irb140": 1.0, "kr_class": 1.0, "ur5": 1.0}
 
@@ -106,3 +106,10 @@ def test_a_wrist_without_the_trammel_geometry_is_refused_with_the_reason():
     bent = replace(bent, roles=arm.roles, limits_deg=arm.limits_deg, speeds_deg_s=arm.speeds_deg_s)
     with pytest.raises(PlanError, match="axes pass 5.000 mm apart; the beta trammel needs axes that meet"):
         calibrate(virtual_source(0, robot=bent, errors=ErrorModel()))
+
+
+def test_a_u_datum_too_large_for_the_arms_sync_window_is_refused_with_the_reason():
+    kr = catalogue.robot("kr_class")
+    errors = ErrorModel(datum_deg={kr.role("elbow"): 0.4})
+    with pytest.raises(PlanError, match="too large for the coarse U sweep on 'kr_class'.*remaster U roughly first"):
+        calibrate(virtual_source(0, robot=kr, errors=errors))

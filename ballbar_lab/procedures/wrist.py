@@ -41,8 +41,9 @@ from ..analysis import trammel as tr
 from .._checks import finite_array, positive
 from ..errors import PlanError
 from ..model.link import LinkSetting
+from .offset_pose import offset_pose
 from .trammel import (GammaCentringResult, LinkSettingResult, TrammelSetup, _ball_polar, _checked, _frame3,
-                      _moving, _offset_pose, _table, _turn, _with, analyse_gamma_turn,
+                      _moving, _table, _turn, _with, analyse_gamma_turn,
                       gamma_centring_procedure, set_link_procedure, trammel_setup)
 
 __all__ = ["OffsetResult", "offset_procedure", "BetaTrammelResult", "beta_trammel_procedure",
@@ -108,7 +109,7 @@ def offset_procedure(source, setup: TrammelSetup, link: LinkSetting, *, beta_cor
     mid = float(link.length_mm(0.5 * link.transducer.travel_mm))
     rho, _, z_c = _ball_polar(model, setup.pose_deg)
     dist = mid + rho
-    pose = _offset_pose(model, setup.pose_deg, base, dist, z_c)
+    pose = offset_pose(model, setup.pose_deg, base, dist, z_c)
     o, R = _frame3(model, pose)
     p = R.T @ (base - o)
     psi_b = float(np.degrees(np.arctan2(p[1], p[0])))
