@@ -223,9 +223,10 @@ class CalibrationReport:
     def table(self) -> pd.DataFrame:
         """Every error: truth (simulator), found, difference, remastering applied, left after.
 
-        One row per joint datum (all joints, found or not), per geometry error (the offset as
-        the roll row's ``a_mm``, −s on the paper's arm), per gear error and backlash. Gear rows are rms values over the
-        after circle's commanded angles of that joint, their difference the rms of found − truth.
+        One row per joint datum (all joints, found or not), per geometry error (the offset as the
+        roll row's ``a_mm``, −s on the paper's arm), per gear error and backlash. Gear rows are rms
+        values over the after circle's commanded angles of that joint, their difference the rms of
+        found − truth.
         """
         truth, left = self.truth, self.as_left
         rows = []
@@ -363,7 +364,9 @@ def calibrate(source, *, placement_mm: float = 1.0, n_samples: int = 3600, turn_
     n_samples, turn_samples : int
         Samples per circle and per gamma turn.
     u_zero_kw : dict, optional
-        Further keywords of :func:`~ballbar_lab.procedures.contouring.find_u_zero`.
+        Further keywords of :func:`~ballbar_lab.procedures.contouring.find_u_zero`; without
+        ``coarse_offsets_deg`` the coarse sweep is sized to the arm
+        (:func:`~ballbar_lab.procedures.u_sweep_plan.sized_coarse_offsets_deg`).
     identify : bool
         Finish with :func:`one_shot_identification` of all six datums as left.
 
@@ -375,6 +378,8 @@ def calibrate(source, *, placement_mm: float = 1.0, n_samples: int = 3600, turn_
     ------
     InputError : a source without the Source methods, or a negative ``placement_mm``.
     FitError, NoContourError, OutOfTravelError : from the steps (e.g. a circle the sync cannot find).
+    PlanError : a step the arm's geometry does not allow (a wrist whose axes do not meet, no offset
+        trammel pose in reach, a U datum too large for the arm's coarse sweep), saying why.
     """
     missing = [m for m in ("nominal", "circle", "joint_move", "change_zero", "place_base_ball", "ask")
                if not hasattr(source, m)]

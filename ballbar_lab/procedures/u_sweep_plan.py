@@ -50,8 +50,8 @@ def coarse_u_offsets_deg(nominal, datum_deg: float = 0.3, *, fraction: float = 0
     datum = abs(float(datum_deg))
     w = min(0.5, fraction * window / k - datum)
     if w < 1.5 * datum:
-        raise PlanError(f"a U datum error of {datum:.2f} deg is too large for the coarse U sweep on {nominal.name!r}: its "
-                        f"circles would leave the {window:g} mm sync window ({k:.2f} mm per deg off the optimum); "
+        raise PlanError(f"a U datum error of {datum:.2f} deg is too large for the coarse U sweep on "
+                        f"{nominal.name!r}: its circles would leave the {window:g} mm sync window ({k:.2f} mm per deg off the optimum); "
                         "remaster U roughly first, or pass u_zero_kw={'coarse_offsets_deg': ...}")
     return PAPER_COARSE_DEG if w >= 0.5 else tuple(round(w * f, 3) + 0.0 for f in (-1.0, -0.5, 0.0, 0.5, 1.0))
 
