@@ -402,7 +402,7 @@ def calibrate(source, *, placement_mm: float = 1.0, n_samples: int = 3600, turn_
     teach_circle_centre(source)
     u_kw = dict(u_zero_kw or {})
     if "coarse_offsets_deg" not in u_kw:
-        u_kw["coarse_offsets_deg"] = sized_coarse_offsets_deg(rec, n_samples)
+        u_kw["coarse_offsets_deg"] = sized_coarse_offsets_deg(rec, n_samples, u_kw.get("radius_mm", 200.0))
     u_zero = find_u_zero(rec, n_samples=n_samples, **u_kw)
     elbow = source.nominal.role("elbow")
     source.change_zero(elbow, u_zero.optimum_offset_deg)
