@@ -9,12 +9,18 @@ computing only from the Runs it records and the nominal model:
    offset trammel (s), remaster beta by −(θi + θj) and measure both lengths again, the gamma
    datum trammel, remaster gamma;
 2. **U zero**: teach the circle centre again, the U sweep with gear compensation from joint
-   sweeps of U and W (:func:`~ballbar_lab.procedures.contouring.find_u_zero`), remaster U;
+   sweeps of U and W (:func:`~ballbar_lab.procedures.contouring.find_u_zero`), remaster U; the
+   coarse sweep is the paper's ±0.5° where the arm's circles stay inside the sync window, narrower
+   on a longer lever (:func:`~ballbar_lab.procedures.u_sweep_plan.coarse_u_offsets_deg`; kr_class);
 3. **as left**: teach again (the joint sweeps moved the base ball), one circle (the *after*
    circle); the tripod back on the gamma axis, centred, and the checks repeated: Link 1 − Link 2
    must be the offset's effect alone, the beta and gamma trammels must read ≈ 0;
 4. optionally (``identify=True``) the one-shot identification of all six datums as left
    (:func:`one_shot_identification`): what remains, theta, W and alpha included.
+
+Any arm with the roles and a roll–bend wrist whose axes meet runs the same route (the catalogue's
+four, ``tests/test_calibrate_any_robot.py``); a wrist without that geometry is refused by the
+trammel set-up with the reason (:func:`~ballbar_lab.model.wrist_geometry.trammel_geometry`).
 
 What the paper's route cannot see: the datums of theta, W and alpha (none of its runs moves
 them in a way that changes the link length differently from a set-up change; an alpha datum
@@ -54,6 +60,7 @@ from .identification.identify import IdentifyResult, identify_runs
 from .analysis.compensation import compensate
 from .analysis.contour import analyse_circle
 from .procedures.contouring import CircleTest, UZeroResult, circle_test, find_u_zero
+from .procedures.u_sweep_plan import coarse_u_offsets_deg, sized_coarse_offsets_deg  # noqa: F401 - re-exported
 from .procedures.trammel import GammaCentringResult, gamma_centring_procedure, set_link_procedure, trammel_setup
 from .procedures.wrist import (BetaTrammelResult, GammaDatumResult, WristTrammelResult, beta_trammel_procedure,
                                gamma_datum_procedure, wrist_trammel)
@@ -101,7 +108,8 @@ def teach_circle_centre(source) -> None:
 def offset_u_equivalent_deg(nominal, offset_mm: float) -> float:
     """U zero change that moves the circle's ball as the beta–gamma offset ``s`` does (deg).
 
-    Nominal model at the teach pose: the ball's displacement ``dp`` for ``a_mm.gamma = −s``
+    Nominal model at the teach pose: the ball's displacement ``dp`` for the roll row's ``a_mm`` an
+    offset s is (−s on the paper's arm, :meth:`~ballbar_lab.procedures.trammel.TrammelSetup.offset_parameters`)
     projected on U's column of the Jacobian, ``J_U · dp / |J_U|²``.
 
     >>> from ballbar_lab.model.robot import fanuc_like
@@ -109,7 +117,7 @@ def offset_u_equivalent_deg(nominal, offset_mm: float) -> float:
     -0.00117
     """
     q = circle_teach_pose_deg(nominal)
-    moved = nominal.with_parameters({f"a_mm.{nominal.role('wrist_roll')}": -float(offset_mm)}, add=True)
+    moved = nominal.with_parameters(trammel_setup(nominal).offset_parameters(offset_mm), add=True)
     dp = moved.tool_position_mm(q) - nominal.tool_position_mm(q)
     j_u = nominal.jacobian_mm_per_deg(q[None])[0][:, nominal.joint_index(nominal.role("elbow"))]
     return float(j_u @ dp / (j_u @ j_u))
@@ -151,7 +159,7 @@ class CalibrationReport:
 
     @property
     def offset_mm(self) -> float:
-        """The beta–gamma offset s (the model's ``a_mm.gamma`` is −s)."""
+        """The beta–gamma offset s (the model's ``a_mm.gamma`` is −s on the paper's arm)."""
         return float(self.wrist.beta.trammel.offset_mm)
 
     @property
@@ -215,9 +223,10 @@ class CalibrationReport:
     def table(self) -> pd.DataFrame:
         """Every error: truth (simulator), found, difference, remastering applied, left after.
 
-        One row per joint datum (all joints, found or not), per geometry error (the offset as
-        ``a_mm.gamma`` = −s), per gear error and backlash. Gear rows are rms values over the
-        after circle's commanded angles of that joint, their difference the rms of found − truth.
+        One row per joint datum (all joints, found or not), per geometry error (the offset as the
+        roll row's ``a_mm``, −s on the paper's arm), per gear error and backlash. Gear rows are rms
+        values over the after circle's commanded angles of that joint, their difference the rms of
+        found − truth.
         """
         truth, left = self.truth, self.as_left
         rows = []
@@ -229,12 +238,14 @@ class CalibrationReport:
                 note += f"; includes the offset's {self.offset_u_equivalent_deg:+.5f}"
             rows.append((f"datum {j}", "deg", given, found, found - given, self.remastering_deg.get(j, 0.0),
                          left.datum_deg.get(j, 0.0) if left else np.nan, note))
-        offset_name = f"a_mm.{self.nominal.role('wrist_roll')}"
+        setup = trammel_setup(self.nominal)
+        (offset_name, offset_found), = setup.offset_parameters(self.offset_mm).items()
+        s_is = f"{'-' if setup.a_mm_per_offset < 0 else ''}{offset_name}"
         geometry = dict.fromkeys([offset_name, *(truth.geometry if truth else ())])
         for name in geometry:
             given = truth.geometry.get(name, 0.0) if truth else np.nan
-            found = -self.offset_mm if name == offset_name else np.nan
-            note = (f"offset trammel (s = -{offset_name}); a length: no zero removes it" if name == offset_name
+            found = offset_found if name == offset_name else np.nan
+            note = (f"offset trammel (s = {s_is}); a length: no zero removes it" if name == offset_name
                     else NOT_SEEN)
             rows.append((f"geometry {name}", "mm", given, found, found - given, np.nan,
                          left.geometry.get(name, 0.0) if left else np.nan, note))
@@ -330,7 +341,7 @@ def one_shot_identification(source, *, offset_mm: float = 0.0, n_samples: int = 
                                           interval_s=(hi - lo) / speed / n_samples,
                                           procedure="gamma_turn" if role == "wrist_roll" else "joint_sweep"))
     model = (nominal if not offset_mm else
-             nominal.with_parameters({f"a_mm.{nominal.role('wrist_roll')}": -float(offset_mm)}, add=True))
+             nominal.with_parameters(trammel_setup(nominal).offset_parameters(offset_mm), add=True))
     fit = identify_runs(model, runs, None, [t.base_ball_mm for t in plan], plan.free)
     return fit, runs
 
@@ -353,7 +364,9 @@ def calibrate(source, *, placement_mm: float = 1.0, n_samples: int = 3600, turn_
     n_samples, turn_samples : int
         Samples per circle and per gamma turn.
     u_zero_kw : dict, optional
-        Further keywords of :func:`~ballbar_lab.procedures.contouring.find_u_zero`.
+        Further keywords of :func:`~ballbar_lab.procedures.contouring.find_u_zero`; without
+        ``coarse_offsets_deg`` the coarse sweep is sized to the arm
+        (:func:`~ballbar_lab.procedures.u_sweep_plan.sized_coarse_offsets_deg`).
     identify : bool
         Finish with :func:`one_shot_identification` of all six datums as left.
 
@@ -365,6 +378,8 @@ def calibrate(source, *, placement_mm: float = 1.0, n_samples: int = 3600, turn_
     ------
     InputError : a source without the Source methods, or a negative ``placement_mm``.
     FitError, NoContourError, OutOfTravelError : from the steps (e.g. a circle the sync cannot find).
+    PlanError : a step the arm's geometry does not allow (a wrist whose axes do not meet, no offset
+        trammel pose in reach, a U datum too large for the arm's coarse sweep), saying why.
     """
     missing = [m for m in ("nominal", "circle", "joint_move", "change_zero", "place_base_ball", "ask")
                if not hasattr(source, m)]
@@ -385,7 +400,10 @@ def calibrate(source, *, placement_mm: float = 1.0, n_samples: int = 3600, turn_
     wrist = wrist_trammel(rec, setup, verify_gamma=False, n_samples=turn_samples)  # remasters beta, gamma
     rec.step = "U zero sweep"
     teach_circle_centre(source)
-    u_zero = find_u_zero(rec, n_samples=n_samples, **(u_zero_kw or {}))
+    u_kw = dict(u_zero_kw or {})
+    if "coarse_offsets_deg" not in u_kw:
+        u_kw["coarse_offsets_deg"] = sized_coarse_offsets_deg(rec, n_samples, u_kw.get("radius_mm", 200.0))
+    u_zero = find_u_zero(rec, n_samples=n_samples, **u_kw)
     elbow = source.nominal.role("elbow")
     source.change_zero(elbow, u_zero.optimum_offset_deg)
     remastering = {**wrist.remastering_deg, elbow: u_zero.optimum_offset_deg}

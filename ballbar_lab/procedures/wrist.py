@@ -10,7 +10,8 @@ centred on the gamma axis; the beta datum is θi + θj, θj from the beta–gamm
 Offset trammel: rather than carry the base ball half a metre by hand (a 2 % placement error
 there is ~10 mm, beyond the gauge's travel), the arm is moved (W and U) so that the centred base
 ball lies beside the gamma axis, in the plane of the ball circle, a distance ``D = L_mid + ρ``
-from the axis; only relative geometry matters, and A − B does not depend on D.
+from the axis; only relative geometry matters, and A − B does not depend on D. Where the roll axis
+is parallel to W and U (the UR wrist) the base joint joins them to slide the ball along the axis.
 
 Gamma datum: gamma turns at U0 ± Δ; the base ball's offset moves along a direction the nominal
 model knows, and the fitted offsets see it rotated by the gamma datum error.
@@ -40,8 +41,9 @@ from ..analysis import trammel as tr
 from .._checks import finite_array, positive
 from ..errors import PlanError
 from ..model.link import LinkSetting
+from .offset_pose import offset_pose
 from .trammel import (GammaCentringResult, LinkSettingResult, TrammelSetup, _ball_polar, _checked, _frame3,
-                      _moving, _offset_pose, _table, _turn, _with, analyse_gamma_turn,
+                      _moving, _table, _turn, _with, analyse_gamma_turn,
                       gamma_centring_procedure, set_link_procedure, trammel_setup)
 
 __all__ = ["OffsetResult", "offset_procedure", "BetaTrammelResult", "beta_trammel_procedure",
@@ -54,7 +56,8 @@ class OffsetResult:
     """Offset trammel: minimum lengths at beta ±90° with the base ball beside the gamma axis.
 
     ``difference_mm`` is A − B = Lmin(+90°) − Lmin(−90°); ``offset_mm`` the beta–gamma offset s
-    (signed so that beta datum = θi + θj; ``a_mm.gamma`` of the model is −s).
+    (signed so that beta datum = θi + θj; the model's roll-row ``a_mm`` is
+    ``setup.offset_parameters(s)``: −s on the paper's arm).
     """
 
     pose_deg: np.ndarray
@@ -106,7 +109,7 @@ def offset_procedure(source, setup: TrammelSetup, link: LinkSetting, *, beta_cor
     mid = float(link.length_mm(0.5 * link.transducer.travel_mm))
     rho, _, z_c = _ball_polar(model, setup.pose_deg)
     dist = mid + rho
-    pose = _offset_pose(model, setup.pose_deg, base, dist, z_c)
+    pose = offset_pose(model, setup.pose_deg, base, dist, z_c)
     o, R = _frame3(model, pose)
     p = R.T @ (base - o)
     psi_b = float(np.degrees(np.arctan2(p[1], p[0])))
@@ -286,9 +289,9 @@ def gamma_datum_procedure(source, setup: TrammelSetup, link: LinkSetting, *, bet
     the base ball ≈ ℓ·Δ off the axis, ℓ its distance from the U axis.
     """
     model = setup.nominal
-    # s enters as the roll row's a_mm = -s (the paper's arm's convention, docs/method.md "Trammel")
+    # s enters as the roll row's a_mm, -s on the paper's arm (docs/method.md "Trammel"), signed by the model
     corrected = model.with_parameters({f"datum_deg.{setup.bend}": float(beta_datum_deg),
-                                       f"a_mm.{setup.roll}": -float(offset_mm)}, add=True)
+                                       **setup.offset_parameters(offset_mm)}, add=True)
     rho, phase, _ = _ball_polar(corrected, setup.pose_deg)
     base = setup.circle_centre_mm(setup.axial_mm if axial_mm is None else axial_mm)
     elbow = model.role("elbow")
