@@ -11,7 +11,7 @@ computing only from the Runs it records and the nominal model:
 2. **U zero**: teach the circle centre again, the U sweep with gear compensation from joint
    sweeps of U and W (:func:`~ballbar_lab.procedures.contouring.find_u_zero`), remaster U; the
    coarse sweep is the paper's ±0.5° where the arm's circles stay inside the sync window, narrower
-   on a longer lever (:func:`~ballbar_lab.procedures.u_sweep_plan.coarse_u_offsets_deg`; kr_class);
+   on a longer lever (:func:`~ballbar_lab.procedures.sweep_model.coarse_u_offsets_deg`; kr_class);
 3. **as left**: teach again (the joint sweeps moved the base ball), one circle (the *after*
    circle); the tripod back on the gamma axis, centred, and the checks repeated: Link 1 − Link 2
    must be the offset's effect alone, the beta and gamma trammels must read ≈ 0;
@@ -60,7 +60,6 @@ from .identification.identify import IdentifyResult, identify_runs
 from .analysis.compensation import compensate
 from .analysis.contour import analyse_circle
 from .procedures.contouring import CircleTest, UZeroResult, circle_test, find_u_zero
-from .procedures.u_sweep_plan import coarse_u_offsets_deg, sized_coarse_offsets_deg  # noqa: F401 - re-exported
 from .procedures.trammel import GammaCentringResult, gamma_centring_procedure, set_link_procedure, trammel_setup
 from .procedures.wrist import (BetaTrammelResult, GammaDatumResult, WristTrammelResult, beta_trammel_procedure,
                                gamma_datum_procedure, wrist_trammel)
@@ -366,7 +365,7 @@ def calibrate(source, *, placement_mm: float = 1.0, n_samples: int = 3600, turn_
     u_zero_kw : dict, optional
         Further keywords of :func:`~ballbar_lab.procedures.contouring.find_u_zero`; without
         ``coarse_offsets_deg`` the coarse sweep is sized to the arm
-        (:func:`~ballbar_lab.procedures.u_sweep_plan.sized_coarse_offsets_deg`).
+        (:func:`~ballbar_lab.procedures.sweep_model.sized_coarse_offsets_deg`).
     identify : bool
         Finish with :func:`one_shot_identification` of all six datums as left.
 
@@ -400,10 +399,7 @@ def calibrate(source, *, placement_mm: float = 1.0, n_samples: int = 3600, turn_
     wrist = wrist_trammel(rec, setup, verify_gamma=False, n_samples=turn_samples)  # remasters beta, gamma
     rec.step = "U zero sweep"
     teach_circle_centre(source)
-    u_kw = dict(u_zero_kw or {})
-    if "coarse_offsets_deg" not in u_kw:
-        u_kw["coarse_offsets_deg"] = sized_coarse_offsets_deg(rec, n_samples, u_kw.get("radius_mm", 200.0))
-    u_zero = find_u_zero(rec, n_samples=n_samples, **u_kw)
+    u_zero = find_u_zero(rec, n_samples=n_samples, **(u_zero_kw or {}))
     elbow = source.nominal.role("elbow")
     source.change_zero(elbow, u_zero.optimum_offset_deg)
     remastering = {**wrist.remastering_deg, elbow: u_zero.optimum_offset_deg}

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ballbar_lab.calibration import calibrate
-from ballbar_lab.procedures.u_sweep_plan import coarse_u_offsets_deg
+from ballbar_lab.procedures.sweep_model import coarse_u_offsets_deg
 from ballbar_lab.errors import PlanError
 from ballbar_lab.model import catalogue
 from ballbar_lab.model.errormodel import ErrorModel

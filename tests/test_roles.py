@@ -139,7 +139,7 @@ def test_u_zero_sweep_finds_the_elbow_datum(name):
 
     arm = catalogue.robot(name)
     src = virtual_source(0, ErrorModel(datum_deg={arm.role("elbow"): -0.12}), robot=arm)
-    # the coarse sweep sizes itself: the KR's circles would leave the sync window at ±0.5°
+    # the coarse sweep sizes itself: irb140's and the KR's circles would leave the sync window at ±0.5°
     r = find_u_zero(src, n_samples=1200, compensate_gear=False)
-    assert r.coarse.offsets_deg[-1] == (0.3 if name == "kr_class" else 0.5)
+    assert (r.coarse.offsets_deg[-1] == 0.5) == (name == "ur5")
     assert r.datum_error_deg == pytest.approx(-0.12, abs=0.002)

@@ -11,8 +11,7 @@ from ballbar_lab.model import catalogue
 from ballbar_lab.model.errormodel import ErrorModel, GearError
 from ballbar_lab.procedures.contouring import find_u_zero
 from ballbar_lab.procedures.source import virtual_source
-from ballbar_lab.procedures.sweep_model import (PAPER_COARSE_OFFSETS_DEG, coarse_offsets_deg_for,
-                                                modelled_circle_mm)
+from ballbar_lab.procedures.sweep_model import sized_coarse_offsets_deg
 
 SEEDS = range(10)
 
@@ -30,25 +29,20 @@ def errors_for(arm, seed):
 def test_u_zero_with_gear_compensation_on_every_arm(name):
     arm = catalogue.robot(name)
     shoulder, elbow = arm.role("shoulder"), arm.role("elbow")
-    found, jogged = [], 0
+    found, jogged, widths = [], 0, set()
     for seed in SEEDS:
         datum, errors = errors_for(arm, seed)
         r = find_u_zero(virtual_source(seed, robot=arm, errors=errors), n_samples=1200,
                         gear_joints=(shoulder, elbow), sweep_kw={"speed_deg_s": 4.0})
         assert set(r.joint_sweeps) == {shoulder, elbow}
-        assert np.allclose(r.coarse.offsets_deg, coarse_offsets_deg_for(arm))
+        assert np.allclose(r.coarse.offsets_deg, sized_coarse_offsets_deg(arm, r.reference.analysis.band_mm))
+        widths.add(float(r.coarse.offsets_deg[-1]))
         jogged += any("jogged" in t.message for t in r.joint_sweeps.values())
         found.append(r.datum_error_deg - datum)
     assert np.abs(found).max() < 0.002, np.round(found, 5)
+    if name in ("fanuc_like", "ur5"):  # the paper's sweep where a 0.3 deg datum fits; narrower elsewhere
+        assert widths == {0.5}
+    else:
+        assert max(widths) < 0.5
     if name == "fanuc_like":  # W's sweep moves the base ball 431 mm down and back: U's set-up can miss by more than the travel
         assert jogged >= 1
-
-
-def test_coarse_sweep_is_the_papers_where_it_fits_and_narrower_where_not():
-    widths = {n: coarse_offsets_deg_for(catalogue.robot(n))[-1] for n in catalogue.names()}
-    assert widths == {"fanuc_like": 0.5, "irb140": 0.5, "kr_class": 0.3, "ur5": 0.5}
-    assert coarse_offsets_deg_for(catalogue.robot("fanuc_like")) == PAPER_COARSE_OFFSETS_DEG
-    # why kr_class is narrower: at 0.5 deg plus an unknown 0.12 deg its circle leaves the sync window
-    kr = catalogue.robot("kr_class")
-    _, length, _ = modelled_circle_mm(kr, ErrorModel(), 0.62, joint=kr.role("elbow"), n=180)
-    assert np.abs(length - 200.0).max() > 0.8 * 2.0

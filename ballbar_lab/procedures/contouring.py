@@ -36,9 +36,9 @@ shaft) this recovers the U zero to 0.0007 deg at worst over 24 seeds (rms 0.0003
 for all circles would give 0.014 deg; without compensation the error is typically 0.005–0.03 deg
 and the smallest band of the coarse sweep can be 0.1 deg away (``tests/test_procedures_contouring.py``,
 ``benchmarks/bench_u_zero.py``, which also shows the limits: sweep width and gear amplitude).
-Every catalogue arm, with the coarse sweep sized to it (±0.5 deg, ±0.3 deg on kr_class:
-:func:`~ballbar_lab.procedures.sweep_model.coarse_offsets_deg_for`): within 0.0007 deg compensated
-over ten seeds each (``tests/test_u_zero_any_arm.py``).
+Every catalogue arm, with the coarse sweep sized to it (the paper's ±0.5 deg on fanuc_like and ur5,
+narrower on irb140 and kr_class: :func:`~ballbar_lab.procedures.sweep_model.coarse_u_offsets_deg`):
+within 0.002 deg compensated over ten seeds each (``tests/test_u_zero_any_arm.py``).
 """
 
 from __future__ import annotations
@@ -59,8 +59,8 @@ from ..virtual.simulate import default_base_ball_mm
 from ..analysis.sync import PLANNED_SLOPE_FRACTION, slope_threshold_for, synchronise
 from .joint_sweep import circle_joint_sweeps
 from .sweep_model import (_basis, _elbow, _fixed, _pair, centre_shift_mm_per_deg, circle_band_mm,  # noqa: F401
-                          coarse_offsets_deg_for, modelled_circle_mm, modelled_sweep_bands_mm,
-                          predicted_sweep_bias_deg)
+                          modelled_circle_mm, modelled_sweep_bands_mm, predicted_sweep_bias_deg,
+                          sized_coarse_offsets_deg)
 
 __all__ = ["CircleTest", "circle_test", "centre_shift_mm_per_deg", "UZeroSweep", "u_zero_sweep",
            "predicted_sweep_bias_deg", "modelled_circle_mm", "circle_band_mm", "modelled_sweep_bands_mm", "UZeroResult", "find_u_zero"]
@@ -260,7 +260,8 @@ def find_u_zero(source, *, coarse_offsets_deg=None,
 
     See the module docstring for the design. ``coarse_offsets_deg`` default to the paper's
     ±0.25/±0.5 deg where the arm's circles stay in the sync window, narrower where they do not
-    (:func:`~ballbar_lab.procedures.sweep_model.coarse_offsets_deg_for`). ``fine_offsets_deg`` are relative to the coarse
+    (:func:`~ballbar_lab.procedures.sweep_model.sized_coarse_offsets_deg`, for the datum the
+    reference circle's band shows). ``fine_offsets_deg`` are relative to the coarse
     estimate (compensated when ``gear``/``backlash_deg`` are given up front, otherwise not).
     With ``compensate_gear`` and no ``gear`` given, joint sweeps of ``gear_joints`` measure the
     transmission error and backlash after the circles, at the reference zero. A ``gear`` given
@@ -286,9 +287,8 @@ def find_u_zero(source, *, coarse_offsets_deg=None,
     reference = circle_test(source, centre_mm=base, **kw)
     with warnings.catch_warnings(record=True) as caught:  # a lopsided coarse V is expected here
         warnings.simplefilter("always", SweepWarning)
-        if coarse_offsets_deg is None:
-            coarse_offsets_deg = coarse_offsets_deg_for(nominal, centre_mm=base, radius_mm=radius_mm,
-                                                        fixed_deg=fixed_deg)
+        if coarse_offsets_deg is None:  # sized to the arm, for the datum the reference's band shows
+            coarse_offsets_deg = sized_coarse_offsets_deg(nominal, reference.analysis.band_mm, radius_mm=radius_mm)
         coarse = u_zero_sweep(source, coarse_offsets_deg, centre_mm=base, reference=reference, **kw)
     if coarse.sweep is None:
         raise FitError(f"the coarse sweep found no V: {coarse.message}")

@@ -2,17 +2,21 @@
 
 The planning side of :mod:`ballbar_lab.procedures.contouring`: noise-free circles of the sweep on an
 arm with known errors (for teaching and for bias studies, never for measurement), the centre shift
-that keeps every circle of the sweep centred, and the coarse sweep's width sized to the arm.
+that keeps every circle of the sweep centred, and the coarse sweep's width sized to the arm (the
+paper's ±0.5° where its circles stay inside the sync window, narrower on a longer lever).
 """
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 
-from .._checks import finite_array
+from .._checks import finite_array, positive
 from ..analysis.compensation import circle_joint_angles, radial_effect_mm
 from ..analysis.contour import analyse_circle, u_axis_sweep
 from ..analysis.fit import fit_circle
+from ..analysis.sync import synchronise
 from ..errors import PlanError
 from ..model.errormodel import ErrorModel
 from ..model.inverse import PlanarChain
@@ -20,10 +24,11 @@ from ..model.wrist_geometry import circle_joints
 from ..virtual.simulate import default_base_ball_mm
 
 __all__ = ["centre_shift_mm_per_deg", "predicted_sweep_bias_deg", "modelled_circle_mm", "circle_band_mm",
-           "modelled_sweep_bands_mm", "coarse_offsets_deg_for", "PAPER_COARSE_OFFSETS_DEG"]
+           "modelled_sweep_bands_mm", "PAPER_COARSE_DEG", "u_circle_scale", "coarse_u_offsets_deg",
+           "sized_coarse_offsets_deg"]
 
-#: The paper's coarse sweep: ±0.25 and ±0.5 deg about the current zero.
-PAPER_COARSE_OFFSETS_DEG = (-0.5, -0.25, 0.0, 0.25, 0.5)
+#: The paper's coarse U sweep (deg): ±0.25 and ±0.5 about the zero as found.
+PAPER_COARSE_DEG = (-0.5, -0.25, 0.0, 0.25, 0.5)
 
 
 def _fixed(fixed_deg, nominal):
@@ -142,34 +147,48 @@ def modelled_sweep_bands_mm(nominal, errors, offsets_deg, *, joint: str, centre_
     return np.array(bands)
 
 
-def coarse_offsets_deg_for(nominal, *, centre_mm=None, radius_mm: float = 200.0, fixed_deg=None,
-                           datum_margin_deg: float = 0.12, window_mm: float = 2.0,
-                           widths_deg=(0.5, 0.4, 0.3, 0.25, 0.2, 0.15)) -> tuple:
-    """The coarse sweep ``(-A, -A/2, 0, A/2, A)`` for an arm: the paper's ±0.25/±0.5 deg where it fits.
+def u_circle_scale(nominal, radius_mm: float = 200.0) -> tuple:
+    """``(window_mm, k, b)``: the sync window about the nominal radius, and per degree of U zero off
+    the optimum the largest deviation ``k`` (mm/deg) of a centred circle of ``radius_mm`` and its
+    band ``b`` (mm/deg), by the nominal model."""
+    window = inspect.signature(synchronise).parameters["window_mm"].default
+    angle, raw, _ = modelled_circle_mm(nominal, ErrorModel(), 0.5, joint=_elbow(nominal, None),
+                                       radius_mm=radius_mm, n=360)
+    return float(window), 2.0 * float(np.max(np.abs(raw - radius_mm))), 2.0 * circle_band_mm(angle, raw)
 
-    Each circle of a sweep is centred, but its shape grows with the zero's distance from the
-    optimum, and the synchronisation accepts readings only within ``window_mm`` of the nominal
-    radius. ``A`` is the widest of ``widths_deg`` whose noise-free circle (:func:`modelled_circle_mm`
-    on the nominal arm) at ``A + datum_margin_deg`` (room for the datum error not yet known) stays
-    within 80 % of that window. On the paper's arm, the IRB 140 and the UR5 that is ±0.5 deg; a
-    KR-class arm, whose circles change shape about 1.6× as fast, gets ±0.3 deg (±0.5 deg leaves the
-    window: tests/test_u_zero_any_arm.py).
+
+def coarse_u_offsets_deg(nominal, datum_deg: float = 0.3, *, radius_mm: float = 200.0,
+                         fraction: float = 0.9) -> tuple:
+    """The paper's coarse U offsets (±0.25, ±0.5°), narrowed where this arm's circles would leave the sync window.
+
+    Each circle of the sweep is centred, but its shape grows with the zero's distance from the
+    optimum, and the sync finds a circle only while its lengths stay within the window (2 mm) of
+    the nominal radius: a circle ``x`` deg off the optimum deviates by about ``k·x``
+    (:func:`u_circle_scale`). For a U datum error up to ``datum_deg`` the half-width is
+    ``w = min(0.5, fraction · window / k − |datum|)``; PlanError when that no longer straddles the
+    optimum (``w < 1.5 |datum|``).
 
     >>> from ballbar_lab.model import catalogue
-    >>> [coarse_offsets_deg_for(catalogue.robot(n))[-1] for n in ("fanuc_like", "kr_class")]
-    [0.5, 0.3]
+    >>> coarse_u_offsets_deg(catalogue.robot("fanuc_like")), coarse_u_offsets_deg(catalogue.robot("kr_class"), 0.12)
+    ((-0.5, -0.25, 0.0, 0.25, 0.5), (-0.391, -0.196, 0.0, 0.196, 0.391))
     """
-    joint = _elbow(nominal, None)
-    centre = (default_base_ball_mm(nominal) if centre_mm is None
-              else finite_array(centre_mm, "centre_mm", shape=(3,)))
-    shift = centre_shift_mm_per_deg(nominal, centre, radius_mm, joint=joint, fixed_deg=fixed_deg)
-    for width in widths_deg:
-        worst = 0.0
-        for a in (width + datum_margin_deg, -width - datum_margin_deg):
-            _, length, _ = modelled_circle_mm(nominal, ErrorModel(), a, joint=joint, centre_mm=centre,
-                                              radius_mm=radius_mm, fixed_deg=fixed_deg, n=180, shift_mm=shift)
-            worst = max(worst, float(np.abs(length - radius_mm).max()))
-        if worst <= 0.8 * window_mm:
-            return (-width, -width / 2, 0.0, width / 2, width)
-    raise PlanError(f"no coarse U sweep of {min(widths_deg):g} deg or more keeps the {radius_mm:g} mm "
-                    f"circle within the {window_mm:g} mm sync window on this arm; pass coarse_offsets_deg")
+    window, k, _ = u_circle_scale(nominal, positive(radius_mm, "radius_mm"))
+    datum = abs(float(finite_array(datum_deg, "datum_deg", ndim=0)))
+    w = min(0.5, positive(fraction, "fraction") * window / k - datum)
+    if w < 1.5 * datum:
+        raise PlanError(f"a U datum error of {datum:.2f} deg is too large for the coarse U sweep on "
+                        f"{nominal.name!r}: its circles would leave the {window:g} mm sync window "
+                        f"({k:.2f} mm per deg off the optimum); remaster U roughly first, or pass "
+                        "coarse_offsets_deg")
+    return PAPER_COARSE_DEG if w >= 0.5 else tuple(round(w * f, 3) + 0.0 for f in (-1.0, -0.5, 0.0, 0.5, 1.0))
+
+
+def sized_coarse_offsets_deg(nominal, band_mm: float, *, radius_mm: float = 200.0) -> tuple:
+    """The coarse U sweep for this arm: sized for any datum up to 0.3 deg where that fits, otherwise
+    for the datum a circle at the current zero shows by its band ``band_mm`` (``|δ| ≈ band / b``,
+    :func:`u_circle_scale`; other errors widen the band, so this errs on the narrow side)."""
+    try:
+        return coarse_u_offsets_deg(nominal, radius_mm=radius_mm)
+    except PlanError:
+        datum = positive(band_mm, "band_mm") / u_circle_scale(nominal, radius_mm)[2]
+        return coarse_u_offsets_deg(nominal, datum, radius_mm=radius_mm)
