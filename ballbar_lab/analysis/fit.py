@@ -16,6 +16,7 @@ import numpy as np
 
 from .._checks import finite_array
 from ..errors import FitError, InputError
+from .zone import zone_step
 
 METHODS = ("kasa", "taubin", "pratt", "hyper", "geometric")
 _MAX_RADIUS = 1e8  # normalised radius above which the points are taken as collinear
@@ -109,21 +110,21 @@ def _algebraic(x, y, method: str) -> np.ndarray:
         bc = -np.linalg.solve(m3[1:, 1:], m3[1:, 0])
         v = np.array([1.0, bc[0], bc[1], 0.0])
     elif method == "taubin":
-        from scipy import linalg   # here, not at import: scipy.linalg costs ~0.1 s to load
-
-        # Taubin's constraint does not involve D, so D = 0 and the pencil is symmetric definite.
-        _, vec = linalg.eigh(m3, np.diag([4.0 * zm, 1.0, 1.0]))
-        v = np.append(vec[:, 0], 0.0)
+        # Taubin's constraint does not involve D, so D = 0 and the pencil (M, N) is symmetric
+        # definite with N diagonal: M v = eta N v is the symmetric problem of N^-1/2 M N^-1/2.
+        w = 1.0 / np.sqrt([4.0 * zm, 1.0, 1.0])
+        _, vec = np.linalg.eigh(w[:, None] * m3 * w)
+        v = np.append(w * vec[:, 0], 0.0)
     else:
-        from scipy import linalg
-
         c = -2.0 if method == "pratt" else 2.0  # hyper = 2 * taubin - pratt
         m4 = np.zeros((4, 4))
         m4[:3, :3] = m3
         m4[3, 3] = 1.0
         n4 = np.diag([4.0 * zm, 1.0, 1.0, 0.0])
         n4[0, 3] = n4[3, 0] = c
-        eta, vec = linalg.eig(m4, n4)
+        # N is invertible (det = -c**2), so M v = eta N v is the eigenproblem of N^-1 M; its
+        # eigenvalues are real (M is positive semi-definite), up to rounding.
+        eta, vec = np.linalg.eig(np.linalg.solve(n4, m4))
         eta, vec = eta.real, vec.real
         # The solution satisfies the constraint v' N v > 0; among those take the smallest eta.
         ok = np.isfinite(eta) & (np.einsum("ij,ik,kj->j", vec, n4, vec) > 0)
@@ -309,45 +310,6 @@ def _radii(x, y, c):
     return np.sqrt((x - c[0]) ** 2 + (y - c[1]) ** 2)
 
 
-_HIGHS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
-
-
-def _zone_step(x, y, c, r, box):
-    """Step minimising the band linearised about ``c``, within ``|step|_inf <= box``.
-
-    Constraint generation: the programme starts from the most extreme points and adds the points
-    its solution violates until none is left, so it stays small (a few dozen rows).
-    """
-    from scipy.optimize import linprog   # here, not at import: it costs ~60 ms to load
-
-    rmin, band = r.min(), r.max() - r.min()
-    safe = np.where(r > 0, r, 1.0)
-    u, v = (x - c[0]) / safe, (y - c[1]) / safe
-    rs = (r - rmin) / band  # scaled unknowns s = step / band, t = (radius - rmin) / band: O(1)
-    k = min(16, r.size)
-    out, inn = np.zeros(r.size, bool), np.zeros(r.size, bool)
-    out[np.argpartition(-rs, k - 1)[:k]] = True
-    inn[np.argpartition(rs, k - 1)[:k]] = True
-    lim = box / band
-    while True:
-        a_ub = np.vstack([np.c_[-u[out], -v[out], -np.ones(out.sum()), np.zeros(out.sum())],
-                          np.c_[u[inn], v[inn], np.zeros(inn.sum()), np.ones(inn.sum())]])
-        res = linprog([0.0, 0.0, 1.0, -1.0], A_ub=a_ub, b_ub=np.r_[-rs[out], rs[inn]],
-                      bounds=[(-lim, lim), (-lim, lim), (None, None), (None, None)],
-                      method="highs-ds", options=_HIGHS)
-        if res.status != 0:
-            raise FitError(f"minimum-zone linear programme failed: {res.message}")
-        s0, s1, t_out, t_in = res.x
-        lin = rs - u * s0 - v * s1
-        new_out = ~out & (lin > t_out + 1e-9)
-        new_inn = ~inn & (lin < t_in - 1e-9)
-        if not (new_out.any() or new_inn.any()):
-            return band * res.x[:2]
-        for mask, new, worst in ((out, new_out, -lin), (inn, new_inn, lin)):
-            idx = np.flatnonzero(new)
-            mask[idx[np.argsort(worst[idx])[:k]]] = True
-
-
 def minimum_zone_circle(points_mm, *, max_iter: int = 100) -> MinimumZoneCircle:
     """Minimum-zone circle (MZC) of planar points, as for roundness per ISO 12181.
 
@@ -358,8 +320,8 @@ def minimum_zone_circle(points_mm, *, max_iter: int = 100) -> MinimumZoneCircle:
 
     Solved by sequential linear programming: about the current centre ``r_i`` is linearised,
     ``r_i(c + s) ~ r_i - u_i . s`` (``u_i`` the unit vector from c to p_i), and the linear
-    programme ``min t_out - t_in`` s.t. ``t_in <= r_i - u_i . s <= t_out`` (HiGHS dual simplex,
-    with a trust box on s) gives the step. It starts from the geometric least-squares centre and
+    programme ``min t_out - t_in`` s.t. ``t_in <= r_i - u_i . s <= t_out`` (with a trust box on s;
+    solved exactly by a simplex method in :mod:`ballbar_lab.analysis.zone`) gives the step. It starts from the geometric least-squares centre and
     accepts only steps that reduce the true band, so ``band_mm <= ls_band_mm`` always. Near the
     optimum the steps shrink quadratically (the optimum is a vertex of the programme), so the
     centre is exact to rounding. For points near a circle (any ball-bar run) this local minimum
@@ -404,7 +366,7 @@ def minimum_zone_circle(points_mm, *, max_iter: int = 100) -> MinimumZoneCircle:
         message = f"stopped after {max_iter} linearised step(s) without converging"
     while band > 1e-15 and it < max_iter:
         it += 1
-        step = _zone_step(x, y, c, r, box)
+        step = zone_step(x, y, c, r, box)
         size = np.abs(step).max()
         if size <= 1e-15 * (1.0 + np.abs(c).max()):
             message = f"converged after {it} linearised step(s)"
