@@ -372,7 +372,7 @@ def minimum_zone_circle(points_mm, *, max_iter: int = 100) -> MinimumZoneCircle:
             message = f"converged after {it} linearised step(s)"
             break
         r1 = _radii(x, y, c + step)
-        if r1.max() - r1.min() <= band:
+        if r1.max() - r1.min() < band:  # strictly: noise steps on a flat band are no progress
             c, r, band = c + step, r1, r1.max() - r1.min()
             box = 2.0 * box if size >= 0.9 * box else box
         else:

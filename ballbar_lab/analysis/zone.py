@@ -186,7 +186,7 @@ def zone_step(x, y, c, r, box):
         if not (new_out.any() or new_inn.any()):
             # The band at s = 0 is 1 in these units. A decrease within the rounding of the radii
             # means c is optimal and s is noise, which would otherwise wander on a flat band.
-            noise = 16 * np.finfo(float).eps * r.max() / band
+            noise = 2 * np.finfo(float).eps * r.max() / band
             return np.zeros(2) if t_out - t_in >= 1.0 - noise else band * s
         for mask, new, worst in ((out, new_out, -lin), (inn, new_inn, lin)):
             idx = np.flatnonzero(new)
