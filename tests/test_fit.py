@@ -1,6 +1,8 @@
 """Tests of ballbar_lab.analysis.fit: circle fits and the minimum-zone circle."""
 
 import itertools
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -240,3 +242,18 @@ def test_minimum_zone_of_a_shape_with_known_zone():
     bumpy = np.c_[r * np.cos(t) + 0.003 * np.cos(2 * t), r * np.sin(t)]
     capped = minimum_zone_circle(bumpy, max_iter=1)
     assert "stopped" in capped.message and capped.band_mm <= capped.ls_band_mm
+
+
+def test_the_analysis_path_runs_without_loading_scipy():
+    # every fit, the minimum zone, analyse_circle and ISO 230-4 in a fresh interpreter
+    code = ("import sys, numpy as np\n"
+            "from ballbar_lab.analysis.fit import METHODS, fit_circle, minimum_zone_circle\n"
+            "from ballbar_lab.analysis.contour import analyse_circle\n"
+            "from ballbar_lab.analysis.iso230 import iso230_4\n"
+            "th = np.arange(0.0, 360.0, 0.5); r = 150 + 0.002 * np.cos(np.radians(3 * th))\n"
+            "pts = np.c_[r * np.cos(np.radians(th)), r * np.sin(np.radians(th))]\n"
+            "[fit_circle(pts, m) for m in METHODS]; minimum_zone_circle(pts)\n"
+            "analyse_circle(th, r, 150.0); iso230_4(th, r, 150.0)\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
