@@ -12,14 +12,15 @@ HIGHS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e
 
 
 def highs_band(u_out, v_out, r_out, u_in, v_in, r_in, lim):
-    """The same programme through scipy.optimize.linprog (HiGHS dual simplex)."""
+    """The optimum of the same programme through scipy.optimize.linprog (HiGHS dual simplex)."""
     a_ub = np.vstack([np.c_[-u_out, -v_out, -np.ones_like(u_out), np.zeros_like(u_out)],
                       np.c_[u_in, v_in, np.zeros_like(u_in), np.ones_like(u_in)]])
     res = linprog([0.0, 0.0, 1.0, -1.0], A_ub=a_ub, b_ub=np.r_[-r_out, r_in],
                   bounds=[(-lim, lim), (-lim, lim), (None, None), (None, None)],
                   method="highs-ds", options=HIGHS)
     assert res.status == 0
-    return res.fun
+    # its objective at its step, t_out and t_in exact: HiGHS's t's may break rows by its 1e-10
+    return band_at(np.clip(res.x[:2], -lim, lim), u_out, v_out, r_out, u_in, v_in, r_in)
 
 
 def band_at(s, u_out, v_out, r_out, u_in, v_in, r_in):
@@ -45,7 +46,7 @@ def random_programme(rng, kind):
     else:
         k = max(3, n // 2)
         out, inn = np.argsort(-rs, kind="stable")[:k], np.argsort(rs, kind="stable")[:k]
-    lim = 10 ** rng.uniform(-3, 1)
+    lim = 10 ** rng.uniform(-10, 2)   # trust boxes from a collapsing one to a wide one
     return (u[out], v[out], rs[out], u[inn], v[inn], rs[inn]), lim
 
 

@@ -149,16 +149,18 @@ def band_lp(u_out, v_out, r_out, u_in, v_in, r_in, lim: float, s0=(0.0, 0.0)):
     no, ni = r_out.size, r_in.size
     if no == 0 or ni == 0:
         raise FitError("linearised band needs at least one outer and one inner candidate")
+    # Unknowns of order one for simplex_min's tolerances: s = w sigma, a small box is |sigma| <= 1.
+    w = min(float(lim), 1.0)
     g = np.zeros((no + ni + 4, 4))
-    g[:no, 0], g[:no, 1], g[:no, 2] = -u_out, -v_out, -1.0
-    g[no:no + ni, 0], g[no:no + ni, 1], g[no:no + ni, 3] = u_in, v_in, 1.0
+    g[:no, 0], g[:no, 1], g[:no, 2] = -w * u_out, -w * v_out, -1.0
+    g[no:no + ni, 0], g[no:no + ni, 1], g[no:no + ni, 3] = w * u_in, w * v_in, 1.0
     g[no + ni:, :2] = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]
-    h = np.r_[-r_out, r_in, np.full(4, float(lim))]
+    h = np.r_[-r_out, r_in, np.full(4, lim / w)]
     s0 = np.clip(np.asarray(s0, dtype=float), -lim, lim)
-    x0 = np.r_[s0, (r_out - u_out * s0[0] - v_out * s0[1]).max(),
+    x0 = np.r_[s0 / w, (r_out - u_out * s0[0] - v_out * s0[1]).max(),
                (r_in - u_in * s0[0] - v_in * s0[1]).min()]
     x, _, _ = simplex_min([0.0, 0.0, 1.0, -1.0], g, h, x0)
-    return x[:2], float(x[2]), float(x[3])
+    return w * x[:2], float(x[2]), float(x[3])
 
 
 def zone_step(x, y, c, r, box):
