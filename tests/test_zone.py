@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from ballbar_lab.analysis.zone import band_lp, simplex_min
+from ballbar_lab.analysis.fit import minimum_zone_circle
+from ballbar_lab.analysis.zone import band_lp, simplex_min, zone_step
 from ballbar_lab.errors import FitError
+from test_fit import brute_force_band
 
 HIGHS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
 
@@ -63,6 +65,33 @@ def test_band_programme_matches_highs_on_random_programmes(kind):
         assert t_out - t_in == pytest.approx(band_at(s, *data), abs=1e-12)
         worst = max(worst, abs(band_at(s, *data) - highs_band(*data, lim)))
     assert worst < 1e-12
+
+
+def test_zone_step_stays_in_its_trust_box_and_lowers_the_linearised_band():
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        n = int(rng.integers(3, 300))
+        t = rng.uniform(0.0, np.radians(rng.uniform(10.0, 360.0)), n)
+        rad = 1.0 + rng.normal(0.0, 10 ** rng.uniform(-6, -1), n)
+        x, y = rad * np.cos(t), rad * np.sin(t)
+        c = rng.normal(0.0, 1e-3, 2)
+        r = np.hypot(x - c[0], y - c[1])
+        box = (r.max() - r.min()) * 10 ** rng.uniform(-12, 1)
+        step = zone_step(x, y, c, r, box)
+        assert np.abs(step).max() <= box * (1 + 1e-12)
+        u, v = (x - c[0]) / r, (y - c[1]) / r
+        lin = r - u * step[0] - v * step[1]
+        assert lin.max() - lin.min() <= (r.max() - r.min()) * (1 + 1e-12)
+
+
+def test_four_repeated_points_far_from_their_zone_centre_converge():
+    # The zone centre is ~20 m away: nearly parallel rows and a trust box that collapses to 4e-9
+    # of the band. Unscaled, the box rows fell under the pivot tolerance and the step left the box.
+    a, b = (-6.49942293521978, -49.90694337135768), (-53.77901846750493, -111.4739904928735)
+    c, d = (14.667399892882576, 90.90092882213379), (-32.142040104590336, 29.17890560411749)
+    z = minimum_zone_circle(np.array([a, b, c, d, a, a, a, d, b, d, c, a, d, a]))
+    assert "converged" in z.message and z.iterations < 100
+    assert abs(z.band_mm - brute_force_band(np.array([a, b, c, d]))) < 1e-9
 
 
 def test_band_programme_on_a_square_is_centred_and_degenerate():
