@@ -37,4 +37,4 @@ def test_the_deferred_names_still_resolve():
     code = ("import ballbar_lab.acquire as a, ballbar_lab.procedures as p, ballbar_lab.widgets as w\n"
             "assert callable(a.record) and 'heidenhain_nd' in a.PRESETS\n"
             "assert callable(p.virtual_source) and callable(w.sweep.circle_test)\n")
-    assert "pandas" in loaded_after(code)
+    assert "pandas" not in loaded_after(code)  # the run format no longer needs pandas

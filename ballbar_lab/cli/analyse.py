@@ -107,7 +107,7 @@ def analysis_summary(analysis, run, notes=()) -> dict:
         "n_samples": int(len(analysis.deviation_mm)),
         "notes": list(notes) + [analysis.message],
     }
-    if "out_of_plane_mm" in run.table.columns:
+    if "out_of_plane_mm" in run.columns:
         h = run.column("out_of_plane_mm")
         summary["out_of_plane_rms_mm"] = _round(np.sqrt(np.mean(h ** 2)))
     if "method" in run.meta.get("sync", {}):

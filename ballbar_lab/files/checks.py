@@ -17,18 +17,22 @@ ballbar_lab.errors.RunFileError: sidecar key 'plan' must be an object, got 'fast
 from __future__ import annotations
 
 import math
+import sys
+import weakref
 
 import numpy as np
 
 from ..errors import RunFileError
+from .format import round12
 
 __all__ = ["PROCEDURES", "STATUSES", "SIDECAR_TYPES", "check_sidecar", "validate_columns",
-           "check_against_data"]
+           "check_against_data", "float_columns", "normalised"]
 
 PROCEDURES = ("circle", "gamma_turn", "beta_trammel", "offset_trammel", "gamma_trammel",
               "joint_sweep", "link_setting", "plane_circle", "raw")
 STATUSES = ("complete", "recording", "fault", "interrupted")
 MEASUREMENT_COLUMNS = ("reading_mm", "length_mm", "radius_mm")
+STANDARD_COLUMNS = ("time_s", "reading_mm", "length_mm", "angle_deg", "radius_mm")
 
 # Documented sidecar keys and their types; a dict describes an object's sub-keys.
 SIDECAR_TYPES = {
@@ -181,3 +185,72 @@ def check_against_data(meta: dict, n_rows: int, columns, digest: str | None) -> 
             and fault["samples_read"] != n_rows:
         raise RunFileError(f"the sidecar's fault record says {fault['samples_read']} samples "
                            f"were read, the CSV holds {n_rows}")
+
+
+def _ordered(columns) -> list[str]:
+    cols = list(columns)
+    std = [c for c in STANDARD_COLUMNS if c in cols]
+    joints = [c for c in cols if c.startswith("q_deg.")]
+    rest = [c for c in cols if c not in std and c not in joints]
+    return std + joints + rest
+
+
+# Column arrays of built Runs (read-only, already rounded), by id: a Run built from another
+# Run's columns takes them as they are instead of rounding them again.
+_NORMALISED = weakref.WeakValueDictionary()
+
+
+def _pandas_types():
+    """``(DataFrame, Series)`` if pandas is loaded (a pandas object cannot exist otherwise)."""
+    pd = sys.modules.get("pandas")
+    return (pd.DataFrame, pd.Series) if pd is not None else (None, None)
+
+
+def _is_normalised(arr) -> bool:
+    return _NORMALISED.get(id(arr)) is arr
+
+
+def float_columns(table) -> dict:
+    """``{name: 1-D float array}`` in canonical order from a dict or a DataFrame (a built Run's
+    columns are taken as they are)."""
+    frame_type, series_type = _pandas_types()
+    if isinstance(table, dict):
+        items = list(table.items())
+    elif frame_type is not None and isinstance(table, frame_type):
+        items = list(table.items())
+    else:
+        raise RunFileError(f"table must be a pandas DataFrame or a dict of arrays, got "
+                           f"{type(table).__name__}")
+    names = [str(c) for c, _ in items]
+    if len(set(names)) != len(names):
+        raise RunFileError(f"duplicate column names in {names}")
+    out, length = {}, None
+    for (_, col), name in zip(items, names):
+        if not name or any(ch in name for ch in ',"\n\r') or name != name.strip():
+            raise RunFileError(f"column name {name!r} is empty or holds a comma, quote, "
+                               "newline or outer spaces")
+        if _is_normalised(col):
+            arr = col
+        else:
+            arr = (col.to_numpy() if series_type is not None and isinstance(col, series_type)
+                   else np.asarray(col))
+            if arr.dtype.kind not in "biuf":
+                raise RunFileError(f"column {name!r} is not numeric (dtype {arr.dtype})")
+            arr = arr.astype(float, copy=False).ravel()
+        if length is not None and arr.shape[0] != length:
+            raise RunFileError(f"table columns must have equal lengths: {name!r} has "
+                               f"{arr.shape[0]} values, the first column {length}")
+        length = arr.shape[0]
+        out[name] = arr
+    return {n: out[n] for n in _ordered(names)}
+
+
+def normalised(values: np.ndarray) -> np.ndarray:
+    """``values`` rounded by :func:`round12` (once: a built Run's column is taken as it is),
+    read-only and registered as normalised."""
+    if _is_normalised(values):
+        return values
+    out = round12(values)
+    out.flags.writeable = False
+    _NORMALISED[id(out)] = out
+    return out

@@ -8,8 +8,8 @@ Ctrl-C held back between the two renames. A crash while the temporary files are 
 the old pair; a kill between the two renames (a few microseconds) leaves a new CSV under the old
 sidecar, which the loader refuses because rows and SHA-256 no longer match.
 
-Reading (:func:`read_csv`) streams the file through the pandas C parser, hashing the bytes on
-the way, and drops a torn last line (no newline) of a recording killed mid-write.
+Reading (:func:`read_csv`, files/csvread.py) streams the file through numpy's C parser, hashing
+the bytes on the way, and drops a torn last line (no newline) of a recording killed mid-write.
 
 Example
 -------
@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import io
 import json
 import os
 import signal
@@ -31,9 +30,9 @@ import threading
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..errors import RunFileError
+from .csvread import read_csv
 
 __all__ = ["FLOAT_FORMAT", "round12", "round12_reference", "format_rows", "csv_header",
            "dump_meta", "plain_json", "CsvWriter", "write_pair", "commit_pair", "read_csv",
@@ -154,6 +153,12 @@ class CsvWriter:
             self._write(format_rows(arr[start:start + BLOCK_ROWS]))
         self.rows += arr.shape[0]
 
+    def append_columns(self, columns) -> None:
+        """Append rows given as equal-length 1-D columns, stacked one block at a time."""
+        n = len(columns[0]) if len(columns) else 0
+        for start in range(0, n, BLOCK_ROWS):
+            self.append(np.column_stack([c[start:start + BLOCK_ROWS] for c in columns]))
+
     def flush(self, fsync: bool = False) -> None:
         self._fh.flush()
         if fsync:
@@ -221,11 +226,16 @@ def commit_pair(csv_path: Path, json_path: Path) -> None:
         os.replace(_tmp(json_path), json_path)
 
 
-def write_pair(csv_path: Path, json_path: Path, columns, values: np.ndarray, meta: dict) -> None:
-    """Write the pair atomically (see the module docstring); ``meta`` gains ``data_file``."""
+def write_pair(csv_path: Path, json_path: Path, columns, values, meta: dict) -> None:
+    """Write the pair atomically (see the module docstring); ``meta`` gains ``data_file``.
+
+    ``values`` is an (N, C) array or a list of C 1-D columns (never stacked whole)."""
     writer = CsvWriter(_tmp(csv_path), columns)
     try:
-        writer.append(values)
+        if isinstance(values, list):
+            writer.append_columns(values)
+        else:
+            writer.append(values)
         writer.close(fsync=True)
         _write_text(_tmp(json_path), dump_meta(dict(meta, data_file=writer.record())))
         commit_pair(csv_path, json_path)
@@ -241,114 +251,6 @@ def write_meta(json_path: Path, meta: dict) -> None:
     """Rewrite a sidecar atomically (temporary name, fsync, rename)."""
     _write_text(_tmp(json_path), dump_meta(meta))
     os.replace(_tmp(json_path), json_path)
-
-
-class _Limited(io.RawIOBase):
-    """The first ``limit`` bytes of a binary file, hashed as they are read."""
-
-    def __init__(self, fh, limit: int):
-        self._fh, self._left, self.hash = fh, limit, hashlib.sha256()
-
-    def readable(self) -> bool:
-        return True
-
-    def readinto(self, buffer) -> int:
-        n = min(len(buffer), self._left)
-        if n <= 0:
-            return 0
-        data = self._fh.read(n)
-        buffer[:len(data)] = data
-        self._left -= len(data)
-        self.hash.update(data)
-        return len(data)
-
-
-def _last_line(fh, size: int) -> tuple[bytes, int]:
-    """The bytes after the last newline and the offset where they start."""
-    pos, tail = size, b""
-    while pos > 0:
-        step = min(65536, pos)
-        pos -= step
-        fh.seek(pos)
-        tail = fh.read(step) + tail
-        cut = tail.rfind(b"\n")
-        if cut >= 0:
-            return tail[cut + 1:], pos + cut + 1
-    return tail, 0
-
-
-def _complete_row(line: bytes, n_fields: int) -> bool:
-    parts = line.split(b",")
-    try:
-        return len(parts) == n_fields and all(np.isfinite(float(p)) for p in parts)
-    except ValueError:
-        return False
-
-
-def read_csv(csv_path: Path, recording: bool) -> tuple[dict, str, bool]:
-    """Read ``csv_path`` as ``({column: float array}, sha256 of the bytes used, dropped)``.
-
-    A last line without its newline is dropped (``dropped`` True) when the run is a recording
-    or the line is not a complete row; a complete one of a finished file is kept.
-    """
-    try:
-        fh = open(csv_path, "rb")
-    except FileNotFoundError:
-        raise RunFileError(f"run file {csv_path} does not exist") from None
-    except IsADirectoryError:
-        raise RunFileError(f"run file {csv_path} is a directory, not a CSV file") from None
-    except OSError as exc:
-        raise RunFileError(f"cannot read {csv_path}: {exc.strerror or exc}") from None
-    with fh:
-        size = os.fstat(fh.fileno()).st_size
-        fh.seek(0)
-        header_line = fh.readline(1 << 16)
-        if not header_line.strip():
-            raise RunFileError(f"{csv_path} is empty (no header line)")
-        if not header_line.endswith(b"\n"):
-            raise RunFileError(f"{csv_path} has no complete header line")
-        try:
-            header = header_line.decode("utf-8").rstrip("\r\n").split(",")
-        except UnicodeDecodeError as exc:
-            raise RunFileError(f"{csv_path} is not UTF-8 text: {exc}") from None
-        if len(set(header)) != len(header):
-            raise RunFileError(f"{csv_path}: duplicate column names in header {header}")
-        tail, start = _last_line(fh, size)
-        limit, dropped = size, False
-        if tail.strip() and (recording or not _complete_row(tail, len(header))):
-            limit, dropped = start, True
-        fh.seek(0)
-        body = _Limited(fh, limit)
-        try:
-            frame = pd.read_csv(io.BufferedReader(body, 1 << 20), header=0, engine="c",
-                                index_col=False, encoding="utf-8", skip_blank_lines=True)
-        except UnicodeDecodeError as exc:
-            raise RunFileError(f"{csv_path} is not UTF-8 text: {exc}") from None
-        except pd.errors.EmptyDataError:
-            raise RunFileError(f"{csv_path} is empty (no header line)") from None
-        except (ValueError, pd.errors.ParserError) as exc:
-            raise RunFileError(f"{csv_path} is not a valid CSV table: "
-                               f"{str(exc).strip()}") from None
-        body.read()  # hash any bytes the parser did not need
-    if list(frame.columns) != header:
-        raise RunFileError(f"{csv_path}: the header {header} does not parse as column names")
-    columns = {}
-    for name in header:
-        col = frame[name]
-        if len(col) == 0:
-            columns[name] = np.zeros(0)
-            continue
-        if not pd.api.types.is_numeric_dtype(col) or pd.api.types.is_bool_dtype(col):
-            bad = pd.to_numeric(col, errors="coerce").isna() & col.notna()
-            row = int(np.argmax(bad.to_numpy())) + 1 if bad.any() else "?"
-            raise RunFileError(f"{csv_path}: column {name!r} is not numeric (data line {row})")
-        values = col.to_numpy(dtype=float)
-        missing = np.isnan(values)
-        if missing.any():
-            raise RunFileError(f"{csv_path}: data line {int(np.argmax(missing)) + 1} has no "
-                               f"number in column {name!r} (a short row, an empty field or NaN)")
-        columns[name] = values
-    return columns, body.hash.hexdigest(), dropped
 
 
 def _try_lock(fd: int) -> bool:

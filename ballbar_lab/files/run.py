@@ -61,59 +61,23 @@ True
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import FrozenInstanceError
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..errors import RunFileError
-from .checks import (PROCEDURES, STATUSES, check_against_data, check_sidecar,
+from .checks import (PROCEDURES, STANDARD_COLUMNS, STATUSES, check_against_data, check_sidecar,
                      validate_columns)
+from .checks import float_columns as _float_columns
+from .checks import normalised as _normalised
 from .format import (FLOAT_FORMAT, csv_header, dump_meta, format_rows, plain_json, read_csv,
-                     round12, write_pair)
+                     write_pair)
 
 __all__ = ["PROCEDURES", "STATUSES", "Run", "save_run", "load_run", "validate_run",
            "run_paths", "format_rows", "csv_header", "dump_meta", "FLOAT_FORMAT"]
 
-STANDARD_COLUMNS = ("time_s", "reading_mm", "length_mm", "angle_deg", "radius_mm")
 FILE_KEYS = ("data_file",)  # describe the files on disk, not the run
-
-
-def _ordered(columns) -> list[str]:
-    cols = list(columns)
-    std = [c for c in STANDARD_COLUMNS if c in cols]
-    joints = [c for c in cols if c.startswith("q_deg.")]
-    rest = [c for c in cols if c not in std and c not in joints]
-    return std + joints + rest
-
-
-def _float_columns(table) -> dict:
-    """``{name: 1-D float array}`` in canonical order from a dict or a DataFrame."""
-    if isinstance(table, pd.DataFrame):
-        items = list(table.items())
-    elif isinstance(table, dict):
-        items = list(table.items())
-    else:
-        raise RunFileError(f"table must be a pandas DataFrame, got {type(table).__name__}")
-    names = [str(c) for c, _ in items]
-    if len(set(names)) != len(names):
-        raise RunFileError(f"duplicate column names in {names}")
-    out, length = {}, None
-    for (_, col), name in zip(items, names):
-        if not name or any(ch in name for ch in ',"\n\r') or name != name.strip():
-            raise RunFileError(f"column name {name!r} is empty or holds a comma, quote, "
-                               "newline or outer spaces")
-        arr = col.to_numpy() if isinstance(col, pd.Series) else np.asarray(col)
-        if arr.dtype.kind not in "biuf":
-            raise RunFileError(f"column {name!r} is not numeric (dtype {arr.dtype})")
-        arr = arr.astype(float, copy=False).ravel()
-        if length is not None and arr.shape[0] != length:
-            raise RunFileError(f"table columns must have equal lengths: {name!r} has "
-                               f"{arr.shape[0]} values, the first column {length}")
-        length = arr.shape[0]
-        out[name] = arr
-    return {n: out[n] for n in _ordered(names)}
 
 
 def validate_run(table, meta) -> None:
@@ -135,10 +99,8 @@ def validate_run(table, meta) -> None:
 
     Examples
     --------
-    >>> validate_run(pd.DataFrame({"time_s": [0.0, 1.0], "reading_mm": [0.1, 0.2]}),
-    ...              {"procedure": "raw"})
-    >>> validate_run(pd.DataFrame({"time_s": [1.0, 0.0], "reading_mm": [0.1, 0.2]}),
-    ...              {"procedure": "raw"})
+    >>> validate_run({"time_s": [0.0, 1.0], "reading_mm": [0.1, 0.2]}, {"procedure": "raw"})
+    >>> validate_run({"time_s": [1.0, 0.0], "reading_mm": [0.1, 0.2]}, {"procedure": "raw"})
     Traceback (most recent call last):
     ...
     ballbar_lab.errors.RunFileError: time_s decreases at row 1 (1 -> 0)
@@ -147,35 +109,54 @@ def validate_run(table, meta) -> None:
     validate_columns(_float_columns(table), meta)
 
 
-@dataclass(frozen=True, eq=False)
 class Run:
     """One recorded or simulated run: a table of samples and its metadata.
 
     Building a Run validates it (:func:`validate_run`), orders the columns as documented in
     :mod:`ballbar_lab.files.run`, converts every column to float rounded to 12 significant digits
-    (once per Run), and turns ``meta`` into plain JSON types. ``Run`` is frozen; use
-    :meth:`with_meta` to change metadata. Two Runs are equal when tables and metadata are equal.
+    (once per Run: columns taken from another Run are not rounded again), and turns ``meta`` into
+    plain JSON types. The columns are kept as read-only float arrays; the pandas DataFrame
+    :attr:`table` is built the first time it is asked for. ``Run`` is frozen; use
+    :meth:`with_meta` to change metadata. Two Runs are equal when columns and metadata are equal.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame or dict of 1-D arrays
+        One row per sample; see the module docstring for the columns.
+    meta : dict
+        The sidecar content.
 
     Attributes
     ----------
-    table : pandas.DataFrame
-        One row per sample, float columns (treat as read-only).
     meta : dict
         The sidecar content.
     """
 
-    table: pd.DataFrame
-    meta: dict
+    __slots__ = ("_columns", "_length", "_table", "meta")
 
-    def __post_init__(self):
-        columns = {name: round12(values) for name, values in _float_columns(self.table).items()}
-        meta = plain_json(self.meta)
+    def __init__(self, table, meta):
+        columns = {name: _normalised(values) for name, values in _float_columns(table).items()}
+        meta = plain_json(meta)
         for key in FILE_KEYS:
             meta.pop(key, None)
         check_sidecar(meta)
         validate_columns(columns, meta)
-        object.__setattr__(self, "table", pd.DataFrame(columns, copy=False))
+        self._set(columns, meta)
+
+    def _set(self, columns: dict, meta: dict) -> None:
+        object.__setattr__(self, "_columns", columns)
+        object.__setattr__(self, "_length", len(next(iter(columns.values()))) if columns else 0)
+        object.__setattr__(self, "_table", None)
         object.__setattr__(self, "meta", meta)
+
+    def __setattr__(self, name, value):
+        raise FrozenInstanceError(f"cannot assign to field {name!r}")
+
+    def __delattr__(self, name):
+        raise FrozenInstanceError(f"cannot delete field {name!r}")
+
+    def __reduce__(self):
+        return (Run, (dict(self._columns), self.meta))
 
     @classmethod
     def from_columns(cls, columns: dict, **meta) -> "Run":
@@ -183,6 +164,19 @@ class Run:
         if not isinstance(columns, dict):
             raise RunFileError(f"columns must be a dict of arrays, got {type(columns).__name__}")
         return cls(dict(columns), meta)
+
+    @property
+    def table(self):
+        """The samples as a pandas DataFrame, built at first use (treat as read-only)."""
+        if self._table is None:
+            import pandas as pd
+            object.__setattr__(self, "_table", pd.DataFrame(self._columns, copy=False))
+        return self._table
+
+    @property
+    def arrays(self) -> dict:
+        """``{name: read-only float array}`` in column order, without pandas (a new dict)."""
+        return dict(self._columns)
 
     @property
     def procedure(self) -> str:
@@ -198,16 +192,16 @@ class Run:
 
     @property
     def columns(self) -> list[str]:
-        return list(self.table.columns)
+        return list(self._columns)
 
     def column(self, name: str) -> np.ndarray:
-        """Return a column as a float array; raise :class:`RunFileError` if it is absent."""
-        if name not in self.table.columns:
+        """Return a column as a read-only float array; raise :class:`RunFileError` if it is absent."""
+        if name not in self._columns:
             raise RunFileError(f"run has no column {name!r}; columns are {self.columns}")
-        return self.table[name].to_numpy(dtype=float)
+        return self._columns[name]
 
     def _maybe(self, name):
-        return self.table[name].to_numpy(dtype=float) if name in self.table.columns else None
+        return self._columns.get(name)
 
     # Standard columns as float arrays, or None when the run does not have them.
     time_s = property(lambda self: self._maybe("time_s"), doc="Sample times (s) or None.")
@@ -221,7 +215,7 @@ class Run:
     @property
     def joint_names(self) -> list[str]:
         """Joints with a commanded-angle column ``q_deg.<joint>``, in table order."""
-        return [c[len("q_deg."):] for c in self.table.columns if c.startswith("q_deg.")]
+        return [c[len("q_deg."):] for c in self._columns if c.startswith("q_deg.")]
 
     @property
     def q_deg(self):
@@ -229,23 +223,33 @@ class Run:
         names = self.joint_names
         if not names:
             return None
-        return self.table[[f"q_deg.{j}" for j in names]].to_numpy(dtype=float)
+        out = np.empty((self._length, len(names)))
+        for j, name in enumerate(names):
+            out[:, j] = self._columns[f"q_deg.{name}"]
+        return out
 
     def with_meta(self, **updates) -> "Run":
-        """Return a new Run with sidecar keys updated (a value of None is stored as null)."""
-        meta = dict(self.meta)
-        meta.update(updates)
-        return Run(self.table, meta)
+        """Return a new Run with sidecar keys updated (a value of None is stored as null); the
+        columns are shared, not copied or rounded again."""
+        meta = plain_json(dict(self.meta, **updates))
+        for key in FILE_KEYS:
+            meta.pop(key, None)
+        check_sidecar(meta)
+        validate_columns(self._columns, meta)
+        run = object.__new__(Run)
+        run._set(self._columns, meta)
+        return run
 
     def __len__(self) -> int:
-        return len(self.table)
+        return self._length
 
     def __eq__(self, other):
         if not isinstance(other, Run):
             return NotImplemented
         return (self.meta == other.meta and self.columns == other.columns
-                and self.table.shape == other.table.shape
-                and bool(np.array_equal(self.table.to_numpy(), other.table.to_numpy())))
+                and len(self) == len(other)
+                and all(np.array_equal(a, other._columns[name])
+                        for name, a in self._columns.items()))
 
     __hash__ = object.__hash__
 
@@ -301,9 +305,8 @@ def save_run(run: Run, path, *, force: bool = False) -> tuple[Path, Path]:
     refuse_existing(path, force)
     if not csv_path.parent.is_dir():
         raise RunFileError(f"folder {csv_path.parent} does not exist; create it first")
-    values = run.table.to_numpy(dtype=float).reshape(len(run), len(run.columns))
     try:
-        write_pair(csv_path, json_path, run.columns, values, run.meta)
+        write_pair(csv_path, json_path, run.columns, list(run.arrays.values()), run.meta)
     except OSError as exc:
         raise RunFileError(f"cannot write {csv_path}: {exc.strerror or exc}") from None
     return csv_path, json_path
