@@ -177,10 +177,10 @@ def synchronise_record(run, **kw):
     from ..files.run import Run
 
     c = contour_of_record(run, **kw)
-    table = run.table.iloc[c.start:c.end + 1].reset_index(drop=True).copy()
+    table = {name: values[c.start:c.end + 1] for name, values in run.arrays.items()}
     table["angle_deg"], table["radius_mm"] = c.angle_deg, c.radius_mm
     message = c.message
-    if {"x_mm", "y_mm", "z_mm"} <= set(table.columns) and len(table) < len(run):
+    if {"x_mm", "y_mm", "z_mm"} <= set(table) and c.end + 1 - c.start < len(run):
         _replane(table, run.meta.get("imported", {}).get("plane", {}))
         message += "; plane refitted to the contour"
     meta = dict(run.meta)
@@ -192,7 +192,7 @@ def _replane(table, plane: dict) -> None:
     """Best-fit plane, in-plane axes (kept close to the import's) and polar record of the contour."""
     from ..files.points import polar_about
 
-    p = table[["x_mm", "y_mm", "z_mm"]].to_numpy(dtype=float)
+    p = np.column_stack([table["x_mm"], table["y_mm"], table["z_mm"]])
     mean = p.mean(axis=0)
     n = np.linalg.svd(p - mean, full_matrices=False)[2][2]
     old_e1 = np.asarray(plane.get("e1", [1.0, 0.0, 0.0]), dtype=float)
