@@ -38,3 +38,34 @@ def test_the_deferred_names_still_resolve():
             "assert callable(a.record) and 'heidenhain_nd' in a.PRESETS\n"
             "assert callable(p.virtual_source) and callable(w.sweep.circle_test)\n")
     assert "pandas" not in loaded_after(code)  # the run format no longer needs pandas
+
+
+@pytest.fixture(scope="module")
+def simulated_circle(tmp_path_factory):
+    """A 3 600-sample simulated raw circle run on disk."""
+    import numpy as np
+
+    from ballbar_lab.files.run import save_run
+    from ballbar_lab.virtual.simulate import VirtualRobot, default_base_ball_mm, simulate_circle
+    run = simulate_circle(VirtualRobot(), default_base_ball_mm(), rng=np.random.default_rng(0),
+                          n_samples=3600)
+    csv_path, _ = save_run(run, tmp_path_factory.mktemp("analyse") / "c3600")
+    return csv_path
+
+
+def loaded_by_analyse(csv_path) -> set:
+    """The heavy modules loaded by ``ballbar-lab analyse csv_path``, which must succeed."""
+    code = ("import runpy, sys\n"
+            f"sys.argv = ['ballbar-lab', 'analyse', {str(csv_path)!r}]\n"
+            "try:\n    runpy.run_module('ballbar_lab.cli', run_name='__main__')\n"
+            "except SystemExit as exc:\n    assert exc.code in (None, 0), exc.code\n")
+    return loaded_after(code)
+
+
+def test_analyse_of_a_simulated_run_loads_no_pandas(simulated_circle):
+    assert "pandas" not in loaded_by_analyse(simulated_circle)
+
+
+@pytest.mark.xfail(strict=False, reason="scipy-free minimum zone lands separately")
+def test_analyse_of_a_simulated_run_loads_no_scipy(simulated_circle):
+    assert "scipy" not in loaded_by_analyse(simulated_circle)

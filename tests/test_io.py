@@ -297,3 +297,52 @@ def test_one_normalisation_per_run(monkeypatch):
     monkeypatch.setattr(run_module, "_float_columns", counting)
     Run.from_columns({"time_s": [0.0, 1.0], "reading_mm": [1.0, 2.0]}, procedure="raw")
     assert calls["n"] == 1
+
+
+def test_columns_are_arrays_and_the_dataframe_is_built_on_demand():
+    import pickle
+
+    import ballbar_lab.files.checks as checks
+    run = Run.from_columns({"time_s": [0.0, 0.1 + 0.2], "reading_mm": [1, 2]}, procedure="raw")
+    assert run._table is None and run.columns == list(run.arrays)
+    t = run.column("time_s")
+    assert t.tolist() == [0.0, 0.3] and t is run.time_s and not t.flags.writeable
+    with pytest.raises(ValueError):
+        t[0] = 5.0  # a Run cannot be changed through its arrays
+    with pytest.raises(AttributeError):
+        run.meta = {}
+    frame = run.table
+    assert frame is run.table and list(frame.columns) == run.columns
+    assert frame["reading_mm"].tolist() == [1.0, 2.0]
+    # with_meta and a Run built from another Run's arrays neither copy nor round them again
+    calls = {"n": 0}
+    real = checks.round12
+
+    def counting(values):
+        calls["n"] += 1
+        return real(values)
+    checks.round12 = counting
+    try:
+        later = run.with_meta(status="fault", fault={"kind": "k", "message": "", "samples_read": 2})
+        again = Run(dict(run.arrays, extra=[5.0, 6.0]), run.meta)
+    finally:
+        checks.round12 = real
+    assert calls["n"] == 1  # the new column only
+    assert later.time_s is run.time_s and again.reading_mm is run.reading_mm
+    assert later.status == "fault" and again.column("extra").tolist() == [5.0, 6.0]
+    back = pickle.loads(pickle.dumps(run))
+    assert back == run and back is not run
+    assert Run(run.table, run.meta) == run  # a DataFrame is still taken
+
+
+def test_loading_and_saving_need_no_pandas(tmp_path):
+    import subprocess
+    import sys
+    code = ("import sys\nfrom ballbar_lab.files.run import Run, load_run, save_run\n"
+            "run = Run.from_columns({'time_s': [0.0, 1.0], 'reading_mm': [1.0, 2.0]}, "
+            "procedure='raw')\n"
+            f"save_run(run, {str(tmp_path / 'r')!r})\n"
+            f"assert load_run({str(tmp_path / 'r.csv')!r}) == run\n"
+            "print('pandas' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
