@@ -38,8 +38,11 @@ def both(tmp_path, data: bytes, recording: bool = False):
     (H + b"007,18446744073709551615\n", [7], [18446744073709551615.0]),
     (H + b"1,inf\n", [1], [np.inf]),  # read; the Run refuses it (NaN or inf at row ...)
 ])
-def test_what_loads(tmp_path, data, a, b):
-    columns, digest, dropped, exact = both(tmp_path, data)
+@pytest.mark.parametrize("recording", [False, True])
+def test_what_loads(tmp_path, data, a, b, recording):
+    if recording and not data.endswith(b"\n"):
+        pytest.skip("a recording drops its unterminated last line (tested below)")
+    columns, digest, dropped, exact = both(tmp_path, data, recording)
     assert list(columns) == ["a", "b"]
     assert columns["a"].tolist() == a and columns["b"].tolist() == b
     assert all(np.array_equal(columns[k], exact[k]) for k in columns)
@@ -82,11 +85,12 @@ def test_header_only_gives_empty_columns(tmp_path):
     (b"a,b\r1,2\r", r"no complete header line"),
     (b"", r"empty"),
 ])
-def test_what_is_refused_names_line_and_column(tmp_path, data, message):
+@pytest.mark.parametrize("recording", [False, True])  # read by path / as the bytes are hashed
+def test_what_is_refused_names_line_and_column(tmp_path, data, message, recording):
     path = tmp_path / "r.csv"
     path.write_bytes(data)
     with pytest.raises(RunFileError, match=message):
-        read_csv(path, False)
+        read_csv(path, recording)
 
 
 def test_the_parser_and_the_exact_reader_agree_on_a_long_file(tmp_path):

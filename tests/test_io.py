@@ -233,6 +233,9 @@ def test_round12_is_bit_identical_to_the_per_value_format():
              np.nextafter(10.0 ** np.arange(-30, 30), 1e99)]
     x = np.concatenate(parts)
     got, want = round12(x), round12_reference(x)
+    column = np.c_[x, x][:, 1]  # a strided column, as the loader rounds it: in place
+    assert round12(column, out=column) is column
+    assert np.array_equal(column.view(np.int64), want.view(np.int64))
     assert np.array_equal(got.view(np.int64), want.view(np.int64))
 
 

@@ -26,7 +26,7 @@ from ..errors import RunFileError
 from .format import round12
 
 __all__ = ["PROCEDURES", "STATUSES", "SIDECAR_TYPES", "check_sidecar", "validate_columns",
-           "check_against_data", "float_columns", "normalised"]
+           "check_against_data", "float_columns", "normalised", "normalise_in_place"]
 
 PROCEDURES = ("circle", "gamma_turn", "beta_trammel", "offset_trammel", "gamma_trammel",
               "joint_sweep", "link_setting", "plane_circle", "raw")
@@ -250,7 +250,16 @@ def normalised(values: np.ndarray) -> np.ndarray:
     read-only and registered as normalised."""
     if _is_normalised(values):
         return values
-    out = round12(values)
-    out.flags.writeable = False
-    _NORMALISED[id(out)] = out
-    return out
+    return _register(round12(values))
+
+
+def _register(arr: np.ndarray) -> np.ndarray:
+    arr.flags.writeable = False
+    _NORMALISED[id(arr)] = arr
+    return arr
+
+
+def normalise_in_place(columns: dict) -> dict:
+    """Round freshly read float arrays in place and register them as normalised, so that the
+    Run built from them takes them without a copy (the loader's arrays, owned by no one else)."""
+    return {name: _register(round12(values, out=values)) for name, values in columns.items()}

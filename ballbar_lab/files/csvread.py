@@ -1,26 +1,32 @@
 """Reading the CSV of a Run pair with numpy alone: the C parser on the way in, a line-by-line
 reader for whatever it cannot take.
 
-:func:`read_csv` hands the lines of the file to ``numpy.loadtxt`` (numpy's C parser) while every
-byte it reads is hashed (SHA-256). Whatever that fast path does not take as it stands — a parse
-error, a row count of fields other than the header's, a NaN, text that is not UTF-8 — is read
-again by :func:`read_rows`, the definition of what a Run CSV may hold, which either returns the
-same columns or names the file, line and column of the first offending field. What a data line
-may hold (rules of the earlier pandas-based reader, kept):
+:func:`read_csv` hashes a finished file (SHA-256) and hands it to ``numpy.loadtxt`` by path, so
+that numpy's C parser reads it in large chunks; a recording (which may still grow) or a file whose
+torn last line is dropped is parsed from the very bytes that are hashed, line by line through
+the same parser. Whatever that fast path does not take as it stands — a parse error, a row with
+a count of fields other than the header's, a NaN, a byte that is not ASCII — is read again by
+:func:`read_rows`, the definition of what a Run CSV may hold, which either returns the same
+columns or names the file, line and column of the first offending field.
+
+What a data line may hold (the rules of the pandas reader this replaces, but for the three
+cases noted):
 
 - lines end in ``\\n``, ``\\r\\n`` or ``\\r``; empty lines and lines of only spaces or tabs are
   skipped;
-- one field per column, comma-separated; a row may end in one more, empty field (a trailing
-  comma); more fields than columns are refused;
+- one field per column, comma-separated; any row may end in one more, empty field (a trailing
+  comma; pandas took it only when the first data row had one); more fields than columns are
+  refused (pandas dropped the extra fields when the first data row had them);
 - a field is a decimal number (optional sign, digits with an optional point, optional exponent;
   ``inf``/``infinity`` of any case) with optional blanks around it, optionally in double quotes;
+  a whole number beyond the 64-bit integers is a number too (pandas refused it);
 - an empty field, ``nan`` and the usual spellings of a missing value (``NA``, ``null``, ...) are
   refused as "no number"; anything else (``0x10``, ``1_0``, ``1d3``, ``True``, ``#``) as "not
   numeric".
 
 Example
 -------
->>> import tempfile, os
+>>> import tempfile
 >>> path = Path(tempfile.mkdtemp()) / "r.csv"
 >>> _ = path.write_bytes(b"time_s,reading_mm\\n0,1.5\\n0.001,1.25\\n")
 >>> columns, sha256, dropped = read_csv(path, recording=False)
@@ -146,27 +152,42 @@ def read_csv(csv_path: Path, recording: bool) -> tuple[dict, str, bool]:
         fh.seek(0)
         # numpy reads non-ASCII blanks (U+00A0...) as spaces: such files take the exact reader
         body = _Hashed(fh, limit, ascii_from=len(header_line))
-        text = io.TextIOWrapper(io.BufferedReader(body, _BLOCK), encoding="utf-8", newline=None)
-        try:
-            text.readline()  # the header, read above
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # "input contained no data": a header-only file
-                values = np.loadtxt(text, delimiter=",", comments=None, quotechar='"',
-                                    dtype=float, ndmin=2)
-            text.read()  # hash any bytes the parser did not need
-        except (ValueError, UnicodeDecodeError):
-            values = None
-        if values is not None and (not body.ascii or values.shape[0] and (
-                values.shape[1] != len(header) or np.isnan(values).any())):
-            values = None
+        if recording or dropped:  # parse exactly the bytes hashed: the file may be growing
+            text = io.TextIOWrapper(io.BufferedReader(body, _BLOCK), encoding="utf-8",
+                                    newline=None)
+            text._CHUNK_SIZE = _BLOCK  # decode in large chunks, as the file is read
+            try:
+                text.readline()  # the header, read above
+                values = _parse(text, header, 0)
+                text.read()  # hash any bytes the parser did not need
+            except UnicodeDecodeError:
+                values = None
+            values = values if body.ascii else None
+        else:  # a finished file: hash it, then numpy reads it by path in large chunks
+            while body.read(_BLOCK):
+                pass
+            values = _parse(csv_path, header, 1) if body.ascii else None
         if values is None:  # the exact reader: the same columns or the offending line
-            del text
             fh.seek(0)
             return read_rows(csv_path, fh, limit, header), _sha256(fh, limit), dropped
     if values.shape[0] == 0:
         return {name: np.zeros(0) for name in header}, body.hash.hexdigest(), dropped
     return ({name: values[:, j] for j, name in enumerate(header)}, body.hash.hexdigest(),
             dropped)
+
+
+def _parse(source, header: list[str], skiprows: int):
+    """numpy.loadtxt's (N, C) array, or None where the exact reader must decide."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "input contained no data": a header-only file
+            values = np.loadtxt(source, delimiter=",", comments=None, quotechar='"',
+                                dtype=float, ndmin=2, skiprows=skiprows, encoding="utf-8")
+    except (ValueError, UnicodeDecodeError):
+        return None
+    if values.shape[0] and (values.shape[1] != len(header) or np.isnan(values).any()):
+        return None
+    return values
 
 
 def _sha256(fh, limit: int) -> str:

@@ -51,7 +51,7 @@ def round12_reference(values) -> np.ndarray:
                     dtype=float).reshape(arr.shape)
 
 
-def round12(values) -> np.ndarray:
+def round12(values, *, out: np.ndarray | None = None) -> np.ndarray:
     """Round to 12 significant digits, bit-identical to ``float("%.12g" % v)``.
 
     Fast path: with ``m = rint(x * 10**k)`` (12 integer digits, ``|k| <= 22`` so ``10**k`` is
@@ -59,9 +59,16 @@ def round12(values) -> np.ndarray:
     what parsing the 12-digit decimal gives. Zeros (of either sign) are their own rounding.
     Values whose scaled fraction lies within 1e-3 of one half (where the scaling's own rounding
     could flip the digit), non-finite values and magnitudes outside 1e-11..1e33 take the exact
-    per-value path.
+    per-value path. ``out`` (a 1-D float array, which may be ``values`` itself) takes the result
+    in place of a new array.
     """
     x = np.asarray(values, dtype=float)
+    if out is not None:
+        if x.ndim != 1 or out.shape != x.shape:
+            raise ValueError("round12(out=...) takes a 1-D array of the values' shape")
+        for start in range(0, x.size, BLOCK_ROWS):  # block by block: in place is safe
+            out[start:start + BLOCK_ROWS] = _round12_block(x[start:start + BLOCK_ROWS])
+        return out
     flat = x.ravel()
     if flat.size > BLOCK_ROWS:  # in blocks: the temporaries stay small for any length
         out = np.empty_like(flat)

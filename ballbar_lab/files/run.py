@@ -70,6 +70,7 @@ from ..errors import RunFileError
 from .checks import (PROCEDURES, STANDARD_COLUMNS, STATUSES, check_against_data, check_sidecar,
                      validate_columns)
 from .checks import float_columns as _float_columns
+from .checks import normalise_in_place
 from .checks import normalised as _normalised
 from .format import (FLOAT_FORMAT, csv_header, dump_meta, format_rows, plain_json, read_csv,
                      write_pair)
@@ -359,6 +360,6 @@ def load_run(path) -> Run:
     n_rows = len(next(iter(columns.values()))) if columns else 0
     try:
         check_against_data(meta, n_rows, list(columns), None if dropped else digest)
-        return Run(columns, meta)
+        return Run(normalise_in_place(columns), meta)
     except RunFileError as exc:
         raise RunFileError(f"{csv_path}: {exc}") from None
