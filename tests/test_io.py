@@ -237,6 +237,11 @@ def test_round12_is_bit_identical_to_the_per_value_format():
     assert round12(column, out=column) is column
     assert np.array_equal(column.view(np.int64), want.view(np.int64))
     assert np.array_equal(got.view(np.int64), want.view(np.int64))
+    for value in (-90.0, 1 / 3, 1e-320, 999999999999.5, 0.0):  # constant columns (held joints)
+        column = np.full(100, value)
+        column[::3] = -column[::3] if value == 0 else value  # zeros of both signs
+        assert np.array_equal(round12(column).view(np.int64),
+                              round12_reference(column).view(np.int64))
 
 
 def test_existing_pair_is_refused_without_force(tmp_path):

@@ -79,6 +79,12 @@ def round12(values, *, out: np.ndarray | None = None) -> np.ndarray:
 
 
 def _round12_block(flat: np.ndarray) -> np.ndarray:
+    if not flat.any():  # all zeros: their own rounding, signs kept
+        return flat.copy()
+    if flat.size > 1 and flat[0] == flat[-1] and bool((flat == flat[0]).all()) \
+            and np.isfinite(flat[0]) and flat[0] != 0:
+        # a constant column (a joint held still): round one value (zeros keep their sign)
+        return np.full(flat.shape, float(FLOAT_FORMAT % flat[0]))
     ax = np.abs(flat)
     with np.errstate(all="ignore"):
         e = np.floor(np.log10(np.where(ax > 0, ax, 1.0))).astype(np.int64)
