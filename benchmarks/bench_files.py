@@ -4,9 +4,11 @@ Each measurement runs in a fresh Python process so that its peak RSS (``ru_maxrs
 that one operation; the table gives the peak above the process's RSS after its imports, and its
 ratio to the CSV's size. The baseline is the run format as it was before the split into
 files/run.py + format.py + checks.py (commit 01b066c, read with ``git show``): per-value Python
-rounding and formatting, the whole CSV text in memory, two normalisations per Run.
+rounding and formatting, the whole CSV text in memory, two normalisations per Run. ``pandas
+8c9f17a`` is the package at the last commit whose Run held a pandas DataFrame and whose loader
+used the pandas C parser (unpacked with ``git archive``).
 
-    PYTHONPATH=. python benchmarks/bench_files.py            # 1e5 and 1e6, new and baseline
+    PYTHONPATH=. python benchmarks/bench_files.py            # 1e5 and 1e6, new and baselines
     PYTHONPATH=. python benchmarks/bench_files.py --big      # adds 1e7 (new code path only)
 """
 
@@ -26,6 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE_COMMIT = "01b066c"
 ANALYSIS_BASELINE_COMMIT = "c2e4a33"  # analysis before it streamed over row chunks
+READER_BASELINE_COMMIT = "8c9f17a"  # the last run format on pandas (DataFrame Run, pandas reader)
 MEMORY_CAP_GIB = 8  # address-space limit of the 1e7 children
 
 
@@ -80,11 +83,11 @@ def child(impl: str, op: str, n: int, path: str) -> dict:
     return {"seconds": seconds, "peak_mib": _rss_mib() - base, "import_mib": base}
 
 
-def _export_analysis_baseline(folder: str) -> str:
-    """The package at ANALYSIS_BASELINE_COMMIT, unpacked into ``folder``; returns its root."""
-    root = os.path.join(folder, "analysis_baseline")
+def _export_package(folder: str, commit: str) -> str:
+    """The package at ``commit``, unpacked into ``folder``; returns its root."""
+    root = os.path.join(folder, f"package_{commit}")
     os.makedirs(root)
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", ANALYSIS_BASELINE_COMMIT, "ballbar_lab"],
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", commit, "ballbar_lab"],
                              check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", root], input=archive, check=True)
     return root
@@ -114,19 +117,21 @@ def main(argv=None) -> int:
           "(x CSV) | load+analyse s | load+analyse peak MiB (x CSV) |")
     print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as folder:
-        old_analysis = _export_analysis_baseline(folder)
+        old_analysis = _export_package(folder, ANALYSIS_BASELINE_COMMIT)
+        pandas_format = _export_package(folder, READER_BASELINE_COMMIT)
         for n in sizes:
-            for impl in ("baseline", "new"):
-                if impl == "baseline" and n > 10 ** 6:
+            for impl in ("baseline", f"pandas {READER_BASELINE_COMMIT}", "new"):
+                if impl != "new" and n > 10 ** 6:
                     continue
-                path = os.path.join(folder, f"{impl}_{n}")
-                save = measure(impl, "save", n, path)
+                code, root = ("new", pandas_format) if impl.startswith("pandas") else (impl, ROOT)
+                path = os.path.join(folder, f"{impl.replace(' ', '_')}_{n}")
+                save = measure(code, "save", n, path, root)
                 if "error" in save:
                     print(f"| {n:.0e} | {impl} | save failed: {save['error']} |")
                     continue
                 size = os.path.getsize(path + ".csv") / 2 ** 20
-                load = measure(impl, "load", n, path)
-                full = measure(impl, "analyse", n, path)
+                load = measure(code, "load", n, path, root)
+                full = measure(code, "analyse", n, path, root)
                 cells = [f"{n:.0e}", impl, f"{size:.1f}", f"{save['seconds']:.2f}",
                          f"{save['peak_mib']:.0f}"]
                 for m in (load, full):
