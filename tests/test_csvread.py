@@ -118,3 +118,20 @@ def test_a_well_formed_file_takes_the_c_parser_alone(tmp_path, monkeypatch):
     path.write_bytes(H + b"1,nan\n")  # a NaN needs the exact reader's message
     with pytest.raises(AssertionError, match="line-by-line"):
         read_csv(path, False)
+
+
+def test_a_file_replaced_while_it_is_read_gives_the_bytes_hashed(tmp_path, monkeypatch):
+    import ballbar_lab.files.csvread as csvread
+    path = tmp_path / "r.csv"
+    first = H + b"1,2\n"
+    path.write_bytes(first)
+    real = csvread._parse
+
+    def replace_then_parse(source, header, skiprows):
+        if isinstance(source, type(path)):  # numpy opens the path: another file is there now
+            (tmp_path / "new.csv").write_bytes(H + b"7,8\n9,10\n")
+            (tmp_path / "new.csv").replace(path)
+        return real(source, header, skiprows)
+    monkeypatch.setattr(csvread, "_parse", replace_then_parse)
+    columns, digest, _ = read_csv(path, False)
+    assert columns["a"].tolist() == [1.0] and digest == hashlib.sha256(first).hexdigest()

@@ -153,20 +153,15 @@ def read_csv(csv_path: Path, recording: bool) -> tuple[dict, str, bool]:
         # numpy reads non-ASCII blanks (U+00A0...) as spaces: such files take the exact reader
         body = _Hashed(fh, limit, ascii_from=len(header_line))
         if recording or dropped:  # parse exactly the bytes hashed: the file may be growing
-            text = io.TextIOWrapper(io.BufferedReader(body, _BLOCK), encoding="utf-8",
-                                    newline=None)
-            text._CHUNK_SIZE = _BLOCK  # decode in large chunks, as the file is read
-            try:
-                text.readline()  # the header, read above
-                values = _parse(text, header, 0)
-                text.read()  # hash any bytes the parser did not need
-            except UnicodeDecodeError:
-                values = None
-            values = values if body.ascii else None
+            values = _parse_hashed(body, header)
         else:  # a finished file: hash it, then numpy reads it by path in large chunks
             while body.read(_BLOCK):
                 pass
             values = _parse(csv_path, header, 1) if body.ascii else None
+            if not _same_file(fh, csv_path):  # replaced meanwhile: read the bytes hashed
+                fh.seek(0)
+                body = _Hashed(fh, limit, ascii_from=len(header_line))
+                values = _parse_hashed(body, header)
         if values is None:  # the exact reader: the same columns or the offending line
             fh.seek(0)
             return read_rows(csv_path, fh, limit, header), _sha256(fh, limit), dropped
@@ -174,6 +169,29 @@ def read_csv(csv_path: Path, recording: bool) -> tuple[dict, str, bool]:
         return {name: np.zeros(0) for name in header}, body.hash.hexdigest(), dropped
     return ({name: values[:, j] for j, name in enumerate(header)}, body.hash.hexdigest(),
             dropped)
+
+
+def _same_file(fh, csv_path: Path) -> bool:
+    """Whether ``csv_path`` still names the open file ``fh``, unchanged."""
+    try:
+        a, b = os.fstat(fh.fileno()), os.stat(csv_path)
+    except OSError:
+        return False
+    return (a.st_dev, a.st_ino, a.st_size, a.st_mtime_ns) == (b.st_dev, b.st_ino, b.st_size,
+                                                              b.st_mtime_ns)
+
+
+def _parse_hashed(body: _Hashed, header: list[str]):
+    """numpy.loadtxt over the lines of ``body`` as it is read and hashed (None: see _parse)."""
+    text = io.TextIOWrapper(io.BufferedReader(body, _BLOCK), encoding="utf-8", newline=None)
+    text._CHUNK_SIZE = _BLOCK  # decode in large chunks, as the file is read
+    try:
+        text.readline()  # the header, checked by the caller
+        values = _parse(text, header, 0)
+        text.read()  # hash any bytes the parser did not need
+    except UnicodeDecodeError:
+        return None
+    return values if body.ascii else None
 
 
 def _parse(source, header: list[str], skiprows: int):
