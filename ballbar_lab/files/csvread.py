@@ -149,26 +149,36 @@ def read_csv(csv_path: Path, recording: bool) -> tuple[dict, str, bool]:
         limit, dropped = size, False
         if tail.strip() and (recording or not _complete_row(tail, len(header))):
             limit, dropped = start, True
-        fh.seek(0)
         # numpy reads non-ASCII blanks (U+00A0...) as spaces: such files take the exact reader
-        body = _Hashed(fh, limit, ascii_from=len(header_line))
         if recording or dropped:  # parse exactly the bytes hashed: the file may be growing
-            values = _parse_hashed(body, header)
+            values, digest = _parse_hashed(fh, limit, header_line, header)
         else:  # a finished file: hash it, then numpy reads it by path in large chunks
-            while body.read(_BLOCK):
-                pass
-            values = _parse(csv_path, header, 1) if body.ascii else None
+            digest, ascii_body = _hash(fh, limit, len(header_line))
+            values = _parse(csv_path, header, 1) if ascii_body else None
             if not _same_file(fh, csv_path):  # replaced meanwhile: read the bytes hashed
-                fh.seek(0)
-                body = _Hashed(fh, limit, ascii_from=len(header_line))
-                values = _parse_hashed(body, header)
+                values, digest = _parse_hashed(fh, limit, header_line, header)
         if values is None:  # the exact reader: the same columns or the offending line
             fh.seek(0)
-            return read_rows(csv_path, fh, limit, header), _sha256(fh, limit), dropped
+            return read_rows(csv_path, fh, limit, header), _hash(fh, limit, 0)[0], dropped
     if values.shape[0] == 0:
-        return {name: np.zeros(0) for name in header}, body.hash.hexdigest(), dropped
-    return ({name: values[:, j] for j, name in enumerate(header)}, body.hash.hexdigest(),
-            dropped)
+        return {name: np.zeros(0) for name in header}, digest, dropped
+    return {name: values[:, j] for j, name in enumerate(header)}, digest, dropped
+
+
+def _hash(fh, limit: int, ascii_from: int) -> tuple[str, bool]:
+    """SHA-256 of the first ``limit`` bytes of ``fh``, and whether those from ``ascii_from`` on
+    are ASCII."""
+    fh.seek(0)
+    digest = hashlib.sha256(fh.read(ascii_from))
+    left, ascii_rest = limit - ascii_from, True
+    while left > 0:
+        data = fh.read(min(_BLOCK, left))
+        if not data:
+            break
+        digest.update(data)
+        ascii_rest = ascii_rest and data.isascii()
+        left -= len(data)
+    return digest.hexdigest(), ascii_rest
 
 
 def _same_file(fh, csv_path: Path) -> bool:
@@ -181,8 +191,11 @@ def _same_file(fh, csv_path: Path) -> bool:
                                                               b.st_mtime_ns)
 
 
-def _parse_hashed(body: _Hashed, header: list[str]):
-    """numpy.loadtxt over the lines of ``body`` as it is read and hashed (None: see _parse)."""
+def _parse_hashed(fh, limit: int, header_line: bytes, header: list[str]):
+    """``(values, sha256)``: numpy.loadtxt over the lines of the first ``limit`` bytes of
+    ``fh`` as they are read and hashed (values None: see _parse)."""
+    fh.seek(0)
+    body = _Hashed(fh, limit, ascii_from=len(header_line))
     text = io.TextIOWrapper(io.BufferedReader(body, _BLOCK), encoding="utf-8", newline=None)
     text._CHUNK_SIZE = _BLOCK  # decode in large chunks, as the file is read
     try:
@@ -190,8 +203,8 @@ def _parse_hashed(body: _Hashed, header: list[str]):
         values = _parse(text, header, 0)
         text.read()  # hash any bytes the parser did not need
     except UnicodeDecodeError:
-        return None
-    return values if body.ascii else None
+        values = None
+    return (values if body.ascii else None), body.hash.hexdigest()
 
 
 def _parse(source, header: list[str], skiprows: int):
@@ -206,14 +219,6 @@ def _parse(source, header: list[str], skiprows: int):
     if values.shape[0] and (values.shape[1] != len(header) or np.isnan(values).any()):
         return None
     return values
-
-
-def _sha256(fh, limit: int) -> str:
-    fh.seek(0)
-    body = _Hashed(fh, limit)
-    while body.read(_BLOCK):
-        pass
-    return body.hash.hexdigest()
 
 
 def _lines(csv_path: Path, fh, limit: int):

@@ -40,6 +40,9 @@ __all__ = ["FLOAT_FORMAT", "round12", "round12_reference", "format_rows", "csv_h
 
 FLOAT_FORMAT = "%.12g"
 BLOCK_ROWS = 65536
+# values per block of round12: its temporaries (64 KiB each) stay below the allocator's mmap
+# threshold and in cache; 2-3x faster at 10^6 values than blocks of BLOCK_ROWS
+ROUND_BLOCK = 8192
 # Exactly representable powers of ten (10**k for |k| <= 22), the scale of the fast path.
 _P10 = np.array([float(10 ** k) for k in range(23)])
 
@@ -66,14 +69,14 @@ def round12(values, *, out: np.ndarray | None = None) -> np.ndarray:
     if out is not None:
         if x.ndim != 1 or out.shape != x.shape:
             raise ValueError("round12(out=...) takes a 1-D array of the values' shape")
-        for start in range(0, x.size, BLOCK_ROWS):  # block by block: in place is safe
-            out[start:start + BLOCK_ROWS] = _round12_block(x[start:start + BLOCK_ROWS])
+        for start in range(0, x.size, ROUND_BLOCK):  # block by block: in place is safe
+            out[start:start + ROUND_BLOCK] = _round12_block(x[start:start + ROUND_BLOCK])
         return out
     flat = x.ravel()
-    if flat.size > BLOCK_ROWS:  # in blocks: the temporaries stay small for any length
+    if flat.size > ROUND_BLOCK:  # in blocks: the temporaries stay small for any length
         out = np.empty_like(flat)
-        for start in range(0, flat.size, BLOCK_ROWS):
-            out[start:start + BLOCK_ROWS] = _round12_block(flat[start:start + BLOCK_ROWS])
+        for start in range(0, flat.size, ROUND_BLOCK):
+            out[start:start + ROUND_BLOCK] = _round12_block(flat[start:start + ROUND_BLOCK])
         return out.reshape(x.shape)
     return _round12_block(flat).reshape(x.shape)
 
