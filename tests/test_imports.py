@@ -69,3 +69,11 @@ def test_analyse_of_a_simulated_run_loads_no_pandas(simulated_circle):
 @pytest.mark.xfail(strict=False, reason="scipy-free minimum zone lands separately")
 def test_analyse_of_a_simulated_run_loads_no_scipy(simulated_circle):
     assert "scipy" not in loaded_by_analyse(simulated_circle)
+
+
+def test_analyse_of_an_imported_record_loads_no_pandas(tmp_path):
+    from ballbar_lab.cli import main
+    from ballbar_lab.files.examples import real_layouts_folder
+    source = real_layouts_folder() / "tracker_circle_latin1.csv"
+    assert main(["import", str(source), "-o", str(tmp_path / "t")]) == 0
+    assert "pandas" not in loaded_by_analyse(tmp_path / "t.csv")
