@@ -66,7 +66,6 @@ def test_analyse_of_a_simulated_run_loads_no_pandas(simulated_circle):
     assert "pandas" not in loaded_by_analyse(simulated_circle)
 
 
-@pytest.mark.xfail(strict=False, reason="scipy-free minimum zone lands separately")
 def test_analyse_of_a_simulated_run_loads_no_scipy(simulated_circle):
     assert "scipy" not in loaded_by_analyse(simulated_circle)
 
