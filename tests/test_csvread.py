@@ -24,7 +24,7 @@ def both(tmp_path, data: bytes, recording: bool = False):
     return columns, digest, dropped, exact
 
 
-@pytest.mark.parametrize("data, a, b", [
+LOADS = [
     (H + b"1,2\n3,4\n", [1, 3], [2, 4]),
     (b"a,b\r\n1,2\r\n3,4\r\n", [1, 3], [2, 4]),  # Windows line ends
     (H + b"1,2\r3,4\r\n", [1, 3], [2, 4]),  # old Mac line ends
@@ -37,11 +37,13 @@ def both(tmp_path, data: bytes, recording: bool = False):
     (H + b"1,2\n3,", [1], [2]),  # an incomplete one is dropped
     (H + b"007,18446744073709551615\n", [7], [18446744073709551615.0]),
     (H + b"1,inf\n", [1], [np.inf]),  # read; the Run refuses it (NaN or inf at row ...)
-])
-@pytest.mark.parametrize("recording", [False, True])
+]
+
+
+# a recording drops an unterminated last line whatever it holds (tested below)
+@pytest.mark.parametrize("data, a, b, recording", [(*case, False) for case in LOADS]
+                         + [(*case, True) for case in LOADS if case[0].endswith(b"\n")])
 def test_what_loads(tmp_path, data, a, b, recording):
-    if recording and not data.endswith(b"\n"):
-        pytest.skip("a recording drops its unterminated last line (tested below)")
     columns, digest, dropped, exact = both(tmp_path, data, recording)
     assert list(columns) == ["a", "b"]
     assert columns["a"].tolist() == a and columns["b"].tolist() == b
