@@ -123,7 +123,8 @@ def find_step(angle_deg, deviation_mm, at_deg: float, *, window_deg: float = 5.0
     dev = finite_array(deviation_mm, "deviation_mm", ndim=1)
     same_length("angle_deg", angle, "deviation_mm", dev)
     window = positive(window_deg, "window_deg")
-    travel = np.sign(np.mean(np.diff(angle))) or 1.0
+    step = np.diff(angle)
+    travel = (np.sign(step.mean()) if step.size else 0.0) or 1.0  # one sample: no direction to read
     x = (angle - float(at_deg)) * travel
     inside = np.flatnonzero(np.abs(x) <= window)
     if inside.size < 16:
@@ -166,7 +167,8 @@ def _template_step(angle, dev, x, sens, turn, before, width, window_deg, iterati
     its error ramps from ``-before*w/2`` to ``+before*w/2`` with the commanded angle; the
     template is that ramp times the joint's radial sensitivity, fitted with a local cubic.
     """
-    travel = np.sign(np.mean(np.diff(angle))) or 1.0
+    step = np.diff(angle)
+    travel = (np.sign(step.mean()) if step.size else 0.0) or 1.0  # one sample: no direction to read
     xw = (angle - angle[turn]) * travel
     inside = np.flatnonzero(np.abs(xw) <= window_deg)
     xi = xw[inside] / window_deg
