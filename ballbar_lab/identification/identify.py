@@ -110,6 +110,10 @@ def _solve(problem: dict, params, fit_idx, x, loss, f_scale):
     x = x.copy()
     idx = list(fit_idx)
     cache = {}
+    # The solver sees residuals / sqrt(N): the same minimum, but MINPACK's first trust region
+    # (100 in units of the Jacobian's column norms, which grow as sqrt(N)) no longer shrinks with
+    # the sample count, so the number of steps does not grow with N.
+    per_sample = 1.0 / np.sqrt(problem["length"].size)
 
     def evaluate(z):
         key = z.tobytes()
@@ -119,14 +123,15 @@ def _solve(problem: dict, params, fit_idx, x, loss, f_scale):
             full[idx] = z
             pred, jac = length_jacobian(problem["robot"], problem["q"], problem["balls"], params, full,
                                         problem["runs"])
-            cache[key] = (pred, jac, problem["length"] - pred, -jac[:, idx])
+            cache[key] = (pred, jac, (problem["length"] - pred) * per_sample,
+                          jac[:, idx] * -per_sample)
         return cache[key]
 
     # Levenberg–Marquardt needs half the evaluations of trf here; robust losses need trf
     method = "lm" if loss == "linear" else "trf"
     with single_threaded():
         res = least_squares(lambda z: evaluate(z)[2], x[idx], jac=lambda z: evaluate(z)[3],
-                            method=method, loss=loss, f_scale=f_scale, x_scale="jac",
+                            method=method, loss=loss, f_scale=f_scale * per_sample, x_scale="jac",
                             xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=200)
     x[idx] = res.x
     last = cache.get(np.asarray(res.x, dtype=float).tobytes())
@@ -158,7 +163,7 @@ def _fit(robot, q, length, balls, runs, free, *, loss, f_scale_mm, noise_um, max
         if fit_idx:
             x, res, model = _solve(problem, params, fit_idx, x, "linear", 1.0)
             if loss != "linear":
-                r0 = res.fun
+                r0 = problem["length"] - model[0] if model is not None else res.fun * np.sqrt(n)
                 f_scale = f_scale_mm or max(3 * 1.4826 * np.median(np.abs(r0 - np.median(r0))), floor)
                 x, res, model = _solve(problem, params, fit_idx, x, loss, f_scale)
         pred, jac = model if model is not None else length_jacobian(robot, q, balls, params, x, runs)
