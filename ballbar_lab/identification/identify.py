@@ -123,8 +123,11 @@ def _solve(problem: dict, params, fit_idx, x, loss, f_scale):
             full[idx] = z
             pred, jac = length_jacobian(problem["robot"], problem["q"], problem["balls"], params, full,
                                         problem["runs"])
-            cache[key] = (pred, jac, (problem["length"] - pred) * per_sample,
-                          jac[:, idx] * -per_sample)
+            res = problem["length"] - pred
+            res *= per_sample
+            sub = jac[:, idx] if len(idx) < jac.shape[1] else jac.copy()
+            sub *= -per_sample     # in place: one N x p temporary per evaluation, not two
+            cache[key] = (pred, jac, res, sub)
         return cache[key]
 
     # Levenberg–Marquardt needs half the evaluations of trf here; robust losses need trf
