@@ -18,8 +18,8 @@ import numpy as np
 from .._checks import finite_array, is_whole, positive, same_length
 from ..errors import FitError, InputError
 from .fit import fit_circle
-from .polar import (CIRCLE_CONDITION_LIMIT, SHAPE_CONDITION_LIMIT, Harmonics, design_condition, harmonics,
-                    separable_order)
+from .polar import (CIRCLE_CONDITION_LIMIT, SHAPE_CONDITION_LIMIT, Harmonics, design_condition,
+                    shape_harmonics)
 from .usweep import SweepWarning, UAxisSweep, u_axis_sweep  # noqa: F401  (re-exported)
 
 __all__ = ["CircleAnalysis", "analyse_circle", "analyse_run", "arc_span_deg", "quadrant_wording",
@@ -38,9 +38,16 @@ def arc_span_deg(angle_deg) -> float:
 
     A full circle sampled every 0.1° gives 359.9; an arc from 10° to 100° gives 90.
     """
-    a = np.sort(np.mod(finite_array(angle_deg, "angle_deg", ndim=1), 360.0))
+    a = np.mod(finite_array(angle_deg, "angle_deg", ndim=1), 360.0)
     if a.size < 2:
         return 0.0
+    # A record's angles run one way, wrapping at most a few times: a merge sort of those few
+    # sorted runs is linear, where quicksort is N log N.
+    falls = np.count_nonzero(a[1:] < a[:-1])
+    if falls > 0.5 * a.size:   # clockwise: the same runs, reversed
+        a = a[::-1]
+        falls = a.size - 1 - falls - np.count_nonzero(a[1:] == a[:-1])
+    a = np.sort(a, kind="stable" if falls <= 64 else "quicksort")
     gaps = np.diff(np.r_[a, a[0] + 360.0])
     return float(360.0 - gaps.max())
 
@@ -113,9 +120,8 @@ class CircleAnalysis:
                 f"arc_deg={self.arc_span_deg:.1f}, n={self.n_samples})")
 
 
-def _check_arc(th_deg, r) -> None:
+def _check_arc(span, r) -> None:
     # An arc whose sagitta is lost in the scatter of the radii does not determine a circle.
-    span = arc_span_deg(th_deg)
     sagitta = float(np.mean(r)) * (1.0 - np.cos(np.radians(min(span, 180.0)) / 2.0))
     if span < 1.0 or sagitta < 10.0 * float(np.std(r)):
         raise FitError(f"an arc of {span:.3g} deg (sagitta {sagitta:.3g} mm, radius scatter "
@@ -193,7 +199,7 @@ def analyse_circle(angle_deg, radius_mm, nominal_radius_mm, *, max_order: int = 
         raise FitError(f"a {span:.2f} deg arc of {th_deg.size} samples cannot determine a circle "
                        f"(condition {circle_cond:.3g} > {CIRCLE_CONDITION_LIMIT:g}); measure an arc of "
                        "about 15 deg or more")
-    _check_arc(th_deg, r)
+    _check_arc(span, r)
     # Few N-length arrays at a time (a run may hold 10**7 samples): built and reused in place.
     points = np.empty((th_deg.size, 2))
     th = np.radians(th_deg)
@@ -213,8 +219,7 @@ def analyse_circle(angle_deg, radius_mm, nominal_radius_mm, *, max_order: int = 
     dist -= lsc_radius   # now the residuals about the LSC
     full = span >= 355.0
     notes = [f"LSC {fit_message}"]
-    order = min(separable_order(phi, int(max_order)), (th_deg.size - 1) // 2)
-    h = harmonics(phi, dev, orders=range(0, order + 1)) if order >= 1 else None
+    order, h = shape_harmonics(phi, dev, int(max_order))   # separable_order, then harmonics
     if order >= 2:
         k2 = h.orders.index(2)
         second, long_axis = float(h.amplitude_mm[k2]), float(h.phase_deg[k2] % 180.0)

@@ -38,15 +38,38 @@ CIRCLE_CONDITION_LIMIT = 1000.0
 
 
 def _design_rows(angle_deg, ks, y=None):
-    """``rows(lo, hi)``: rows lo..hi of the harmonic design of orders ``ks`` (then ``y``, if given)."""
+    """``rows(lo, hi)``: rows lo..hi of the harmonic design of orders ``ks`` (then ``y``, if given).
+
+    The block is built column by column in a C array and returned transposed (Fortran order:
+    each column contiguous, as LAPACK wants it). ``cos k theta`` and ``sin k theta`` come from
+    ``cos theta``, ``sin theta`` by angle addition (two trigonometric calls instead of two per
+    order; the rounding grows about linearly with the order, a few ulps at order 8).
+    """
+    ks = list(ks)
+    where, j = {}, 0
+    for k in ks:
+        where[k] = j
+        j += 1 if k == 0 else 2
+    n_cols = j + (y is not None)
+    top = max(ks)
+
     def rows(lo, hi):
-        th = np.radians(angle_deg[lo:hi])
-        cols = []
-        for k in ks:
-            cols += [np.ones_like(th)] if k == 0 else [np.cos(k * th), np.sin(k * th)]
+        out = np.empty((n_cols, hi - lo))
+        if 0 in where:
+            out[where[0]] = 1.0
+        if top >= 1:
+            th = np.radians(angle_deg[lo:hi])
+            c1, s1 = np.cos(th), np.sin(th)
+            c, s = c1, s1
+            for k in range(1, top + 1):
+                if k > 1:   # cos and sin of (k - 1) theta + theta
+                    c, s = c * c1 - s * s1, s * c1 + c * s1
+                if k in where:
+                    out[where[k]] = c
+                    out[where[k] + 1] = s
         if y is not None:
-            cols.append(y[lo:hi])
-        return np.column_stack(cols)
+            out[-1] = y[lo:hi]
+        return out.T
     return rows
 
 
@@ -90,6 +113,16 @@ def design_condition(angle_deg, max_order: int) -> float:
     return _condition(_design_r(th, int(max_order)), m)
 
 
+def _highest_separable(r, top: int, limit: float) -> int:
+    """Highest k <= top whose leading 2k + 1 columns of the factor r have condition <= limit."""
+    best = 0
+    for k in range(1, top + 1):
+        if _condition(r, 2 * k + 1) > limit:
+            break
+        best = k
+    return best
+
+
 def separable_order(angle_deg, max_order: int, limit: float = SHAPE_CONDITION_LIMIT) -> int:
     """Highest order k <= max_order whose design (orders 0..k) has condition <= limit; 0 if none.
 
@@ -100,35 +133,33 @@ def separable_order(angle_deg, max_order: int, limit: float = SHAPE_CONDITION_LI
     top = min(int(max_order), (th.size - 1) // 2)   # higher orders have more terms than samples
     if top < 1:
         return 0
-    r = _design_r(th, top)
-    best = 0
-    for k in range(1, top + 1):
-        if _condition(r, 2 * k + 1) > limit:
-            break
-        best = k
-    return best
+    return _highest_separable(_design_r(th, top), top, limit)
 
 
-def _lstsq(th_deg, ks, y, what):
+def _lstsq(th_deg, ks, y, what, factor=None):
     """Least squares on the harmonic design of orders ``ks`` with a rank check, streamed over rows.
 
     One R factor of ``[design | y]`` gives the column norms, the SVD of the unit-column design
     (from ``R D**-1``) and ``U.T @ y`` (its last column); the residuals are a second pass.
+    ``factor`` = (R of the design, U.T @ y) when already known (:func:`shape_harmonics`).
     Returns (coefficients, residuals, covariance).
     """
     n, k = y.size, _n_columns(ks)
     if n < k:
         raise FitError(f"{what} needs at least {k} samples, got {n}")
     design = _design_rows(th_deg, ks)
-    r = r_factor_rows(_design_rows(th_deg, ks, y), n, k + 1)
-    cols = np.linalg.norm(r[:k, :k], axis=0)
+    if factor is None:
+        r = r_factor_rows(_design_rows(th_deg, ks, y), n, k + 1)
+        factor = r[:k, :k], r[:k, k]
+    r_design, uty = factor
+    cols = np.linalg.norm(r_design, axis=0)
     if not np.all(np.isfinite(cols) & (cols > 0)):  # a term that is zero (or overflows) at every angle
         raise FitError(f"{what}: the angles do not separate the terms (cover more of the circle)")
     with single_threaded():
-        ur, s, vt = np.linalg.svd(r[:k, :k] / cols)
+        ur, s, vt = np.linalg.svd(r_design / cols)
     if s[-1] < 1e-10 * s[0]:
         raise FitError(f"{what}: the angles do not separate the terms (cover more of the circle)")
-    coef = (vt.T @ ((ur.T @ r[:k, k]) / s)) / cols
+    coef = (vt.T @ ((ur.T @ uty) / s)) / cols
     res = np.empty(n)
     with single_threaded():
         for lo in range(0, n, _CHUNK):
@@ -276,6 +307,11 @@ def harmonics(angle_deg, deviation_mm, orders=range(0, 9)) -> Harmonics:
     if not ks or ks != orders or min(ks) < 0 or len(set(ks)) != len(ks):
         raise InputError(f"orders must be distinct non-negative integers, got {orders!r}")
     coef, res, _ = _lstsq(th, ks, dev, "harmonics")
+    return _harmonics_of(ks, coef, res)
+
+
+def _harmonics_of(ks, coef, res) -> Harmonics:
+    """Amplitudes and phases from the cos/sin coefficients of orders ``ks``."""
     amp, phase, j = [], [], 0
     for k in ks:
         a, b = (coef[j], 0.0) if k == 0 else coef[j:j + 2]
@@ -285,3 +321,30 @@ def harmonics(angle_deg, deviation_mm, orders=range(0, 9)) -> Harmonics:
         phase.append(0.0 if k == 0 else np.degrees(np.arctan2(b, a)) % 360.0 / k)
     return Harmonics(orders=tuple(ks), amplitude_mm=frozen_array(amp), phase_deg=frozen_array(phase),
                      residuals_mm=frozen_array(res, copy=False))
+
+
+def shape_harmonics(angle_deg, deviation_mm, max_order: int, limit: float = SHAPE_CONDITION_LIMIT):
+    """``(separable_order(angle_deg, max_order, limit), harmonics of orders 0..that)`` in one pass.
+
+    The same numbers as :func:`separable_order` followed by :func:`harmonics` with
+    ``orders=range(0, order + 1)`` (None for order 0), from one R factor of
+    ``[design of orders 0..max_order | deviation]``: the leading ``m`` columns of a QR factor
+    are the factor of the leading ``m`` columns, and its last column holds ``Q.T @ deviation``.
+
+    >>> th = np.arange(0.0, 360.0, 1.0)
+    >>> order, h = shape_harmonics(th, 0.002 * np.cos(np.radians(2 * (th - 30.0))), 8)
+    >>> order, round(float(h.amplitude_mm[2]), 9), round(float(h.phase_deg[2]), 6)
+    (8, 0.002, 30.0)
+    """
+    th, dev = _polar(angle_deg, deviation_mm, "deviation_mm")
+    top = min(int(max_order), (th.size - 1) // 2)
+    if top < 1:
+        return 0, None
+    k_all = _n_columns(range(0, top + 1))
+    r = r_factor_rows(_design_rows(th, range(0, top + 1), dev), th.size, k_all + 1)
+    order = _highest_separable(r, top, limit)
+    if order < 1:
+        return 0, None
+    ks, m = list(range(0, order + 1)), 2 * order + 1
+    coef, res, _ = _lstsq(th, ks, dev, "harmonics", factor=(r[:m, :m], r[:m, k_all]))
+    return order, _harmonics_of(ks, coef, res)

@@ -19,7 +19,13 @@ import sys
 
 import numpy as np
 
-_BLOCK_ROWS = 1024
+#: Rows per Householder block: 256 x 18 doubles (37 KiB) stay in the core's cache, where 1024
+#: rows ran 2-3x slower per row for the 18-column harmonic design.
+_BLOCK_ROWS = 256
+#: Rows built and factorised per chunk (bounded temporaries of any N).
+_CHUNK_ROWS = 1 << 16
+#: Up to this many rows LAPACK's SVD is used directly (it fits in cache).
+_DIRECT_ROWS = 4096
 _controller = None
 _controller_knows_scipy = False
 
@@ -106,8 +112,10 @@ def r_factor(a, y=None, scale=None) -> np.ndarray:
 def r_factor_rows(rows, n: int, k: int) -> np.ndarray:
     """:func:`r_factor` of an N × k matrix given as row blocks: ``rows(lo, hi)`` builds rows lo..hi.
 
-    Only one chunk of ``64 * _BLOCK_ROWS`` rows and the stacked small factors exist at a time, so
-    a design matrix of 10**7 rows is factorised without ever being formed.
+    Only one chunk of ``_CHUNK_ROWS`` rows exists at a time, reduced to its k x k factor before
+    the next is built, so a design matrix of 10**7 rows is factorised without ever being formed.
+    A chunk given in Fortran order (columns contiguous, e.g. the transpose of a C array built
+    column by column) is factorised without a copy.
 
     Examples
     --------
@@ -117,13 +125,17 @@ def r_factor_rows(rows, n: int, k: int) -> np.ndarray:
     >>> bool(np.allclose(r.T @ r, a.T @ a))
     True
     """
-    chunk = 64 * _BLOCK_ROWS
-    with single_threaded():
-        parts = [_stacked_r(np.asarray(rows(lo, min(lo + chunk, n)), dtype=float))
-                 for lo in range(0, n, chunk)]
-        a = np.concatenate(parts) if len(parts) > 1 else parts[0]
+    def reduced(a):
         while a.shape[0] > 2 * _BLOCK_ROWS and _BLOCK_ROWS > 2 * k:
             a = _stacked_r(a)
+        return a
+
+    with single_threaded():
+        parts = [reduced(_stacked_r(np.asarray(rows(lo, min(lo + _CHUNK_ROWS, n)), dtype=float)))
+                 for lo in range(0, n, _CHUNK_ROWS)]
+        if len(parts) > 1:   # each chunk's own factor, then the factor of those stacked
+            parts = [np.linalg.qr(a, mode="r") if a.shape[0] > k else a for a in parts]
+        a = reduced(np.concatenate(parts) if len(parts) > 1 else parts[0])
         return np.linalg.qr(a, mode="r")[:k]
 
 
@@ -146,7 +158,7 @@ def tall_svd(a, y, scale=None):
     """
     a = np.asarray(a, dtype=float)
     k = a.shape[1]
-    if a.shape[0] <= 4 * _BLOCK_ROWS:   # fits in cache: LAPACK's SVD directly
+    if a.shape[0] <= _DIRECT_ROWS:   # fits in cache: LAPACK's SVD directly
         with single_threaded():
             u, s, vt = np.linalg.svd(a if scale is None else a / scale, full_matrices=False)
             return u.T @ y, s, vt
