@@ -41,8 +41,25 @@ def _polar_points(angle_deg, radius_mm, what=""):
         raise InputError(f"angle{what}_deg needs at least 5 samples, got {th.size}")
     if np.any(r <= 0):
         raise InputError(f"radius{what}_mm must be positive lengths")
+    p = np.empty((th.size, 2))   # built in place: a run may hold 10**7 samples
     t = np.radians(th)
-    return th, np.c_[r * np.cos(t), r * np.sin(t)]
+    np.multiply(r, np.cos(t), out=p[:, 0])
+    np.sin(t, out=t)
+    np.multiply(r, t, out=p[:, 1])
+    return th, p
+
+
+_CHUNK = 1 << 16
+
+
+def _distance_range(p, centre):
+    """(min, max) of ``|p_i - centre|``, a cache-sized chunk of rows at a time (no N-sized copy)."""
+    lo, hi = np.inf, -np.inf
+    for a in range(0, p.shape[0], _CHUNK):
+        block = p[a:a + _CHUNK]
+        d = np.hypot(block[:, 0] - centre[0], block[:, 1] - centre[1])
+        lo, hi = min(lo, d.min()), max(hi, d.max())
+    return float(lo), float(hi)
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -139,9 +156,9 @@ def iso230_4(angle_deg, radius_mm, nominal_radius_mm, *, f_centre: str = "lsc", 
     nominal = positive(nominal_radius_mm, "nominal_radius_mm")
     lsc = fit_circle(p, "geometric")
     mz = minimum_zone_circle(p)
-    d_lsc = np.hypot(*(p - lsc.centre_mm).T)
-    d_mz = np.hypot(*(p - mz.centre_mm).T)
-    f = (d_lsc if f_centre == "lsc" else np.hypot(p[:, 0], p[:, 1])) - nominal
+    d_lsc = _distance_range(p, lsc.centre_mm)
+    d_mz = _distance_range(p, mz.centre_mm)
+    d_f = d_lsc if f_centre == "lsc" else _distance_range(p, (0.0, 0.0))
     span = arc_span_deg(th)
 
     def given(v, fmt=None):
@@ -171,9 +188,10 @@ def iso230_4(angle_deg, radius_mm, nominal_radius_mm, *, f_centre: str = "lsc", 
     if notes:
         items["notes"] = notes
     return Iso230Result(
-        nominal_radius_mm=nominal, circular_deviation_lsc_mm=float(np.ptp(d_lsc)),
-        circular_deviation_mz_mm=float(np.ptp(d_mz)), radial_deviation_max_mm=float(f.max()),
-        radial_deviation_min_mm=float(f.min()), mean_radial_deviation_mm=float(lsc.radius_mm - nominal),
+        # max(d - nominal) = max(d) - nominal exactly: rounding is monotonic
+        nominal_radius_mm=nominal, circular_deviation_lsc_mm=d_lsc[1] - d_lsc[0],
+        circular_deviation_mz_mm=d_mz[1] - d_mz[0], radial_deviation_max_mm=d_f[1] - nominal,
+        radial_deviation_min_mm=d_f[0] - nominal, mean_radial_deviation_mm=float(lsc.radius_mm - nominal),
         f_centre=f_centre, lsc_centre_mm=lsc.centre_mm, lsc_radius_mm=float(lsc.radius_mm),
         mz_centre_mm=mz.centre_mm, mz_inner_radius_mm=float(mz.inner_radius_mm),
         mz_outer_radius_mm=float(mz.outer_radius_mm), n_samples=int(p.shape[0]), arc_span_deg=span,
