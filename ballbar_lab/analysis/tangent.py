@@ -58,6 +58,7 @@ from ..errors import InputError, NoContourError
 from ..model._linalg import tall_svd
 
 _NOISE_SAMPLES = 10 ** 6   # second differences used to estimate the reading noise
+_CHUNK = 1 << 16           # samples per chunk of the slope pass (its temporaries stay in cache)
 
 
 @dataclass(frozen=True)
@@ -119,8 +120,7 @@ def reading_noise_mm(reading_mm) -> float:
     """
     r = np.asarray(reading_mm, dtype=float)
     step = max(1, (r.size - 2) // _NOISE_SAMPLES)
-    i = np.arange(0, r.size - 2, step)
-    d2 = r[i + 2] - 2.0 * r[i + 1] + r[i]
+    d2 = r[2::step] - 2.0 * r[1:-1:step] + r[:-2:step]   # samples j = 0, step, 2 step, ...
     if d2.size == 0:
         return 0.0
     sq = d2 * d2
@@ -132,8 +132,35 @@ def _runs_of(mask: np.ndarray, hold: int) -> np.ndarray:
     """Indices j where mask[j:j+hold] are all true (cumulative sums: O(N) for any hold)."""
     if mask.size < hold:
         return np.zeros(0, dtype=int)
-    counts = np.concatenate([[0], np.cumsum(mask, dtype=np.int64)])
+    # int32 counts where they fit: the cumulative sum of a bool runs ~3x faster than in int64
+    counts = np.empty(mask.size + 1, dtype=np.int32 if mask.size < 2 ** 31 - 1 else np.int64)
+    counts[0] = 0
+    np.cumsum(mask, dtype=counts.dtype, out=counts[1:])
     return np.flatnonzero(counts[hold:] - counts[:-hold] == hold)
+
+
+def _chords(r: np.ndarray, m: int, lo: int, hi: int) -> np.ndarray:
+    """Slopes per sample of the chords ``j`` in lo..hi-1: ``(r[j + m] - r[j]) / m``."""
+    hi = min(hi, r.size - m)
+    return (r[lo + m:hi + m] - r[lo:hi]) / m
+
+
+def _masks(r, nominal, window, m, thr):
+    """``near`` (N,): within the window; ``flat`` and ``inside`` (N - m,): chord j flatter than
+    the threshold with both ends near, and both ends near. Built a cache-sized chunk at a time:
+    no N-sized float temporaries (a record may hold 10**7 samples)."""
+    n = r.size
+    near = np.empty(n, dtype=bool)
+    flat = np.empty(n - m, dtype=bool)
+    for lo in range(0, n, _CHUNK):
+        off = r[lo:lo + _CHUNK] - nominal
+        np.less_equal(np.abs(off, out=off), window, out=near[lo:lo + _CHUNK])
+    for lo in range(0, n - m, _CHUNK):
+        chord = _chords(r, m, lo, lo + _CHUNK)
+        np.less(np.abs(chord, out=chord), thr, out=flat[lo:lo + chord.size])
+    inside = near[:-m] & near[m:]
+    flat &= inside
+    return near, flat, inside
 
 
 def _vertex(length: np.ndarray, lo: int, hi: int, low: float, high: float):
@@ -224,16 +251,13 @@ def find_contour(reading_mm, nominal_mm: float, slope_threshold_mm: float,
             f"slope_threshold_mm={thr:g} is below what the reading noise ({sigma * 1e3:.3g} um "
             f"rms) allows: chords of {m} samples would be needed; pass a larger threshold "
             "(slope_threshold_for) or noise_mm")
-    near = np.abs(r - nominal) <= window
+    near, flat, inside = _masks(r, nominal, window, m, thr)
     if not near.any():
         closest = float(np.min(np.abs(r - nominal)))
         raise NoContourError(f"the readings never come within window_mm={window:g} of the "
                              f"nominal {nominal:g} mm (closest {closest:.3f} mm away): wrong "
                              "nominal radius, link setting or reading offset?")
     i0 = int(np.argmax(near))
-    s = (r[m:] - r[:-m]) / m
-    inside = near[:-m] & near[m:]
-    flat = (np.abs(s) < thr) & inside
     entries = _runs_of(flat, hold)
     entries = entries[entries >= i0]
     if entries.size == 0:
@@ -257,8 +281,8 @@ def find_contour(reading_mm, nominal_mm: float, slope_threshold_mm: float,
     # ones, out of the window or at the end of the record; a robot standing still inside the
     # window is flat with neither.
     circles = [(a, b) for a, b in segments
-               if a > 0 and (s[max(a - hold, 0):a].mean() < 0 or not inside[a - 1])
-               and (b is None or s[b:b + hold].mean() > 0 or not inside[b])]
+               if a > 0 and (_chords(r, m, max(a - hold, 0), a).mean() < 0 or not inside[a - 1])
+               and (b is None or _chords(r, m, b, b + hold).mean() > 0 or not inside[b])]
     if not circles:
         raise NoContourError(
             f"the readings settle below slope_threshold_mm={thr:g} in {len(segments)} stretch(es), "
