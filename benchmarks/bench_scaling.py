@@ -1,12 +1,15 @@
 """Scaling from 10³ to 10⁷ samples, start-up times, BLAS threads and the interactive path.
 
-Run: ``python benchmarks/bench_scaling.py [--max-exp 7] [--quick]`` from the repository root.
-Prints Markdown tables; every ratio compares two things measured in this same run.
+Run: ``python benchmarks/bench_scaling.py [--max-exp 7] [--quick] [--baseline REV_OR_FOLDER]``
+from the repository root. Prints Markdown tables; every ratio compares two things measured in
+this same run.
 
-The baseline is the code as it was before the scaling work (commit ``BASELINE``), extracted with
-``git archive`` into a temporary folder and run by the same interpreter: each (code, size) pair
-runs in a fresh child process, which times every function (best of a few repeats, wall and CPU
-time) and then measures its peak memory with ``tracemalloc`` (numpy reports its buffers to it).
+The baseline is the code as it was before the scaling work (commit ``BASELINE``; ``--baseline``
+takes another commit, or a folder holding a ``ballbar_lab`` package, e.g. another checkout),
+extracted with ``git archive`` into a temporary folder and run by the same interpreter: each
+(code, size) pair runs in a fresh child process, which times every function (best of 3; best of
+1 for the run format, the simulator and identification from 10**6 samples on; CPU and wall time)
+and then measures its peak memory with ``tracemalloc`` (numpy reports its buffers to it).
 """
 
 from __future__ import annotations
@@ -31,7 +34,8 @@ CHILD = textwrap.dedent(r'''
 import json, sys, time, tracemalloc, tempfile, os
 import numpy as np
 
-n, funcs, repeats = int(sys.argv[1]), sys.argv[2].split(","), int(sys.argv[3])
+n = int(sys.argv[1])
+funcs = {f.split(":")[0]: int(f.split(":")[1]) for f in sys.argv[2].split(",")}   # name:repeats
 R = 200.0
 
 def gauge_run(rng, n_circle, lead_mm=35.0):
@@ -120,10 +124,11 @@ def setup(name):
     raise SystemExit(f"unknown function {name}")
 
 out = {}
-for name in funcs:
+for name, repeats in funcs.items():
     try:
         fn = setup(name)
-        fn()
+        if repeats > 1 or n < 10 ** 7:   # warm-up; a single run of 10**7 samples needs none
+            fn()
     except Exception as exc:
         out[name] = {"error": f"{type(exc).__name__}: {exc}"[:200]}
         continue
@@ -207,8 +212,10 @@ print(json.dumps(times))
 ''')
 
 
-def baseline_tree(folder: Path) -> Path:
-    tar = subprocess.run(["git", "-C", str(ROOT), "archive", BASELINE, "ballbar_lab"],
+def baseline_tree(folder: Path, rev: str = BASELINE) -> Path:
+    if (Path(rev) / "ballbar_lab").is_dir():   # another checkout: its package as it is
+        return Path(rev).resolve()
+    tar = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "ballbar_lab"],
                          capture_output=True, check=True).stdout
     subprocess.run(["tar", "-x", "-C", str(folder)], input=tar, check=True)
     return folder
@@ -235,27 +242,32 @@ def startup(tree: Path, argv: list, repeats: int) -> float:
 
 
 FUNCS = ["analyse", "iso230_4", "minimum_zone", "sync", "save_load", "simulate", "identify"]
-#: Largest size per function: the run format, the simulator and identification at 10⁷ samples
-#: would each take minutes and several GiB on a 2-core machine.
-MAX_EXP = {"save_load": 6, "simulate": 6, "identify": 6}
+#: Largest size per function: identification at 10⁷ samples would take minutes and ~5 GiB per
+#: code on a 2-core machine.
+MAX_EXP = {"identify": 6}
+#: Timed once (after a warm-up below 10**7) from 10**6 samples on: seconds to minutes per call.
+SLOW = {"save_load", "simulate", "identify"}
 
 
 def scaling(trees, max_exp, quick, only=None):
     exps = range(3, max_exp + 1)
     funcs_all = [f for f in FUNCS if only is None or f in only]
     results = {}
-    for label, tree in trees.items():
-        for e in exps:
+    load_start = os.getloadavg()[0]
+    for e in exps:   # both codes at one size, back to back: they see the same machine load
+        for label, tree in trees.items():
             funcs = [f for f in funcs_all if e <= MAX_EXP.get(f, 7)]
             if label == "baseline" and e == 6:
                 funcs = [f for f in funcs if f != "identify"] if quick else funcs
-            repeats = 1 if e >= 6 else 3
-            res = child(tree, CHILD, 10 ** e, ",".join(funcs), repeats)
+            spec = ",".join(f"{f}:{1 if e >= 6 and f in SLOW else 3}" for f in funcs)
+            res = child(tree, CHILD, 10 ** e, spec)
             for f in funcs:
                 results[(label, f, e)] = res.get(f, {"error": res.get("error", "?")})
-            print(f"  measured {label} 10^{e}", file=sys.stderr, flush=True)
+            print(f"  measured {label} 10^{e} (load average {os.getloadavg()[0]:.1f})",
+                  file=sys.stderr, flush=True)
     import math
     print("\n### Scaling: time, CPU time, peak memory and local log-log slope\n")
+    print(f"Load average (1 min) {load_start:.1f} at the start, {os.getloadavg()[0]:.1f} at the end.\n")
     print("Slope: log10 of the CPU-time ratio to the previous size (1.0 = linear). `sync` also "
           "gives the largest error of the contour's ends in samples.\n")
     print("| function | N | time s | CPU s | peak MiB | slope | baseline time s | baseline CPU s "
@@ -332,11 +344,14 @@ def main():
     ap.add_argument("--quick", action="store_true", help="sizes up to 10**5, fewer repeats")
     ap.add_argument("--only", help="comma-separated functions of the scaling table (no other "
                     f"tables), of: {','.join(FUNCS)}")
+    ap.add_argument("--baseline", default=BASELINE, help="commit, or a folder holding a "
+                    f"ballbar_lab package, to compare with (default {BASELINE})")
     args = ap.parse_args()
     max_exp = 5 if args.quick else args.max_exp
     with tempfile.TemporaryDirectory() as tmp:
-        trees = {"new": ROOT, "baseline": baseline_tree(Path(tmp))}
-        print(f"Machine: {machine()}. Baseline: commit {BASELINE}.")
+        trees = {"new": ROOT, "baseline": baseline_tree(Path(tmp), args.baseline)}
+        what = "folder" if (Path(args.baseline) / "ballbar_lab").is_dir() else "commit"
+        print(f"Machine: {machine()}. Baseline: {what} {args.baseline}.")
         if args.only:
             return scaling(trees, max_exp, args.quick, args.only.split(","))
         threads(trees)
