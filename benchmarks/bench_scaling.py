@@ -86,10 +86,15 @@ def setup(name):
         th, r = circle_data(n)
         run_ = Run.from_columns({"angle_deg": th, "radius_mm": r}, procedure="circle",
                                 nominal_radius_mm=R)
-        folder = tempfile.mkdtemp()
-        def run():
-            save_run(run_, os.path.join(folder, "c"))
-            return len(load_run(os.path.join(folder, "c.csv")))
+        folder, calls = tempfile.mkdtemp(), [0]
+        def run():   # a new name per call: save_run refuses to replace a pair
+            calls[0] += 1
+            name = os.path.join(folder, f"c{calls[0]}")
+            save_run(run_, name)
+            n_rows = len(load_run(name + ".csv"))
+            for ext in (".csv", ".json"):
+                os.remove(name + ext)
+            return n_rows
         return run
     if name == "simulate":
         from ballbar_lab.virtual.simulate import VirtualRobot, default_base_ball_mm, simulate_circle
@@ -133,14 +138,19 @@ for name, repeats in funcs.items():
         out[name] = {"error": f"{type(exc).__name__}: {exc}"[:200]}
         continue
     wall, cpu = [], []
-    for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
-        value = fn()
-        wall.append(time.perf_counter() - t0); cpu.append(time.process_time() - c0)
-    tracemalloc.start()
-    fn()
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    try:
+        for _ in range(repeats):
+            t0, c0 = time.perf_counter(), time.process_time()
+            value = fn()
+            wall.append(time.perf_counter() - t0); cpu.append(time.process_time() - c0)
+        tracemalloc.start()
+        fn()
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    except Exception as exc:   # one failing function leaves the others' rows
+        tracemalloc.stop()
+        out[name] = {"error": f"{type(exc).__name__}: {exc}"[:200]}
+        continue
     out[name] = {"wall_s": min(wall), "cpu_s": min(cpu), "peak_mib": peak / 2 ** 20,
                  "value": value if isinstance(value, (int, float)) else None}
     del fn
