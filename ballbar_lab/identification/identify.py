@@ -113,21 +113,25 @@ def _solve(problem: dict, params, fit_idx, x, loss, f_scale):
     # The solver sees residuals / sqrt(N): the same minimum, but MINPACK's first trust region
     # (100 in units of the Jacobian's column norms, which grow as sqrt(N)) no longer shrinks with
     # the sample count, so the number of steps does not grow with N.
-    per_sample = 1.0 / np.sqrt(problem["length"].size)
+    n = problem["length"].size
+    per_sample = 1.0 / np.sqrt(n)
+    # One set of N-sized buffers for all evaluations: fresh arrays of 10**6 x p doubles cost
+    # page faults on every call (they are above the allocator's reuse threshold).
+    jac_buf, sub_buf = np.empty((n, len(params))), np.empty((n, len(idx)))
 
     def evaluate(z):
         key = z.tobytes()
         if key not in cache:
-            cache.clear()
+            cache.clear()   # the buffers now hold this evaluation only
             full = x.copy()
             full[idx] = z
             pred, jac = length_jacobian(problem["robot"], problem["q"], problem["balls"], params, full,
-                                        problem["runs"])
+                                        problem["runs"], out=jac_buf)
             res = problem["length"] - pred
             res *= per_sample
-            sub = jac[:, idx] if len(idx) < jac.shape[1] else jac.copy()
-            sub *= -per_sample     # in place: one N x p temporary per evaluation, not two
-            cache[key] = (pred, jac, res, sub)
+            np.take(jac, idx, axis=1, out=sub_buf)
+            np.multiply(sub_buf, -per_sample, out=sub_buf)
+            cache[key] = (pred, jac, res, sub_buf)
         return cache[key]
 
     # Levenberg–Marquardt needs half the evaluations of trf here; robust losses need trf

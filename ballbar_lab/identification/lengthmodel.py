@@ -141,12 +141,13 @@ def _corrected(robot: RobotModel, params, x, balls, runs):
 
 
 def length_jacobian(robot: RobotModel, q_deg, base_ball_mm, params: list[Param], values=None,
-                    run_index=None) -> tuple[np.ndarray, np.ndarray]:
+                    run_index=None, *, out=None) -> tuple[np.ndarray, np.ndarray]:
     """Predicted lengths ``(N,)`` and their derivatives ``(N, p)`` per parameter unit (mm or deg).
 
     ``q_deg`` is ``(N, dof)``; ``base_ball_mm`` is ``(3,)`` or one nominal ball per run
     ``(R, 3)``, ``run_index (N,)`` says which run each sample belongs to; ``values (p,)`` are the
-    parameter deviations (default 0). Derivatives are analytic (``û`` the unit link direction,
+    parameter deviations (default 0); ``out`` (N, p), if given, receives the derivatives (a
+    solver's buffer, reused between evaluations). Derivatives are analytic (``û`` the unit link direction,
     ``z_j``, ``o_j`` joint j's axis and origin, ``x_{j+1}`` the x axis of frame j+1)::
 
         datum j     û · (z_j × (p − o_j)) · π/180        a_mm j    û · x_{j+1}
@@ -178,13 +179,14 @@ def length_jacobian(robot: RobotModel, q_deg, base_ball_mm, params: list[Param],
     balls = np.atleast_2d(np.asarray(base_ball_mm, dtype=float))
     model, base, offset, masks = _corrected(robot, params, x, balls, runs)
     length = np.empty(q.shape[0])
-    jac = np.empty((q.shape[0], len(params)))
+    jac = np.empty((q.shape[0], len(params))) if out is None else out
     # Blocks of poses keep the (n, dof, 3) intermediates in cache: linear time, bounded memory.
     for lo in range(0, q.shape[0], _BLOCK_POSES):
         rows = slice(lo, lo + _BLOCK_POSES)
         length[rows], jac[rows] = _block(model, params, q[rows], base[rows],
                                          [m[rows] for m in masks])
-    return length + offset, jac
+    length += offset
+    return length, jac
 
 
 def _block(model: RobotModel, params, q, base, masks):
