@@ -7,8 +7,9 @@ this same run.
 The baseline is the code as it was before the scaling work (commit ``BASELINE``; ``--baseline``
 takes another commit, or a folder holding a ``ballbar_lab`` package, e.g. another checkout),
 extracted with ``git archive`` into a temporary folder and run by the same interpreter: each
-(code, size) pair runs in a fresh child process, which times every function (best of 3; best of
-1 for the run format, the simulator and identification from 10**6 samples on; CPU and wall time)
+(code, size) pair runs in a fresh child process, which times every function (best of 3, and from 10**6
+samples on best of two children of 3 each; one run for the run format, the simulator and
+identification from 10**6 samples on; CPU and wall time)
 and then measures its peak memory with ``tracemalloc`` (numpy reports its buffers to it).
 """
 
@@ -257,6 +258,10 @@ FUNCS = ["analyse", "iso230_4", "minimum_zone", "sync", "save_load", "simulate",
 MAX_EXP = {"identify": 6}
 #: Timed once (after a warm-up below 10**7) from 10**6 samples on: seconds to minutes per call.
 SLOW = {"save_load", "simulate", "identify"}
+#: From 10**6 samples on the other functions get a second pair of children (new, baseline, new,
+#: baseline) and keep the best CPU time of both: other jobs on a shared machine move a single
+#: measurement at 10**7 by up to 1.6x (slopes by ±0.2).
+ROUNDS = 2
 
 
 def scaling(trees, max_exp, quick, only=None):
@@ -265,14 +270,21 @@ def scaling(trees, max_exp, quick, only=None):
     results = {}
     load_start = os.getloadavg()[0]
     for e in exps:   # both codes at one size, back to back: they see the same machine load
-        for label, tree in trees.items():
-            funcs = [f for f in funcs_all if e <= MAX_EXP.get(f, 7)]
-            if label == "baseline" and e == 6:
-                funcs = [f for f in funcs if f != "identify"] if quick else funcs
-            spec = ",".join(f"{f}:{1 if e >= 6 and f in SLOW else 3}" for f in funcs)
-            res = child(tree, CHILD, 10 ** e, spec)
-            for f in funcs:
-                results[(label, f, e)] = res.get(f, {"error": res.get("error", "?")})
+        for round_ in range(ROUNDS if e >= 6 else 1):
+            for label, tree in trees.items():
+                funcs = [f for f in funcs_all if e <= MAX_EXP.get(f, 7)]
+                if label == "baseline" and e == 6:
+                    funcs = [f for f in funcs if f != "identify"] if quick else funcs
+                if round_:
+                    funcs = [f for f in funcs if f not in SLOW]
+                if not funcs:
+                    continue
+                spec = ",".join(f"{f}:{1 if e >= 6 and f in SLOW else 3}" for f in funcs)
+                res = child(tree, CHILD, 10 ** e, spec)
+                for f in funcs:
+                    r, old = res.get(f, {"error": res.get("error", "?")}), results.get((label, f, e))
+                    if old is None or "cpu_s" not in old or r.get("cpu_s", float("inf")) < old["cpu_s"]:
+                        results[(label, f, e)] = r
             print(f"  measured {label} 10^{e} (load average {os.getloadavg()[0]:.1f})",
                   file=sys.stderr, flush=True)
     import math
