@@ -7,10 +7,10 @@ this same run.
 The baseline is the code as it was before the scaling work (commit ``BASELINE``; ``--baseline``
 takes another commit, or a folder holding a ``ballbar_lab`` package, e.g. another checkout),
 extracted with ``git archive`` into a temporary folder and run by the same interpreter: each
-(code, size) pair runs in a fresh child process, which times every function (best of 3, and from 10**6
-samples on best of two children of 3 each; one run for the run format, the simulator and
-identification from 10**6 samples on; CPU and wall time)
-and then measures its peak memory with ``tracemalloc`` (numpy reports its buffers to it).
+(code, size) pair runs in a fresh child process, which times every function (CPU and wall time,
+best of 3; from 10**6 samples on the best of two such children, and a single run for the run
+format, the simulator and identification) and then measures its peak memory with
+``tracemalloc`` (numpy reports its buffers to it).
 """
 
 from __future__ import annotations
