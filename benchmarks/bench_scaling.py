@@ -285,8 +285,8 @@ def scaling(trees, max_exp, quick, only=None):
                     r, old = res.get(f, {"error": res.get("error", "?")}), results.get((label, f, e))
                     if old is None or "cpu_s" not in old or r.get("cpu_s", float("inf")) < old["cpu_s"]:
                         results[(label, f, e)] = r
-            print(f"  measured {label} 10^{e} (load average {os.getloadavg()[0]:.1f})",
-                  file=sys.stderr, flush=True)
+                print(f"  measured {label} 10^{e} (load average {os.getloadavg()[0]:.1f})",
+                      file=sys.stderr, flush=True)
     import math
     print("\n### Scaling: time, CPU time, peak memory and local log-log slope\n")
     print(f"Load average (1 min) {load_start:.1f} at the start, {os.getloadavg()[0]:.1f} at the end.\n")
