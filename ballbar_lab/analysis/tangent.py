@@ -57,7 +57,7 @@ from .._checks import finite_array, is_whole, positive
 from ..errors import InputError, NoContourError
 from ..model._linalg import tall_svd
 
-_NOISE_SAMPLES = 10 ** 6   # second differences used to estimate the reading noise
+_NOISE_SAMPLES = 2 ** 17   # second differences used to estimate the reading noise (a partition of more leaves the cache)
 _CHUNK = 1 << 16           # samples per chunk of the slope pass (its temporaries stay in cache)
 
 
@@ -111,8 +111,8 @@ def reading_noise_mm(reading_mm) -> float:
     """Reading noise per sample (mm rms) from the second differences of a series.
 
     ``sigma**2 = mean(d2**2) / 6`` with ``d2_j = L_{j+2} - 2 L_{j+1} + L_j`` over the series (at
-    most 10**6 evenly spread, the largest 1 % dropped: backlash steps and turns). Smooth motion
-    adds its curvature ``δ²/R`` per sample, which only matters where the chords are short anyway.
+    most 2**17 evenly spread, about 0.2 % relative error; the largest 1 % dropped: backlash steps
+    and turns). Smooth motion adds its curvature ``δ²/R`` per sample, which only matters where the chords are short anyway.
 
     >>> rng = np.random.default_rng(0)
     >>> round(reading_noise_mm(200.0 + rng.normal(0.0, 2e-4, 100_000)) * 1e3, 2)
