@@ -109,21 +109,33 @@ def planar_ik(chain: PlanarChain, targets_mm) -> np.ndarray:
     >>> arm.tool_position_mm(q).round(9).tolist()
     [[1000.0, -100.0, 1250.0]]
     """
-    p = chain.to_plane(finite_array(targets_mm, "targets_mm", shape=(None, 3)))
+    targets = finite_array(targets_mm, "targets_mm", shape=(None, 3))
+    if targets.shape[0] > IK_BLOCK:  # in blocks: the dozen N-sized temporaries stay in cache
+        return np.concatenate([_planar_ik(chain, targets[k:k + IK_BLOCK], k)
+                               for k in range(0, targets.shape[0], IK_BLOCK)])
+    return _planar_ik(chain, targets, 0)
+
+
+#: Targets per block of :func:`planar_ik`.
+IK_BLOCK = 65536
+
+
+def _planar_ik(chain: PlanarChain, targets: np.ndarray, first: int) -> np.ndarray:
+    p = chain.to_plane(targets)
     l1, l2 = np.linalg.norm(chain.u1), np.linalg.norm(chain.u2)
     beta0 = np.arctan2(chain.u1[0] * chain.u2[1] - chain.u1[1] * chain.u2[0], chain.u1 @ chain.u2)
     r2 = np.einsum("ni,ni->n", p, p)
     cos_b = (r2 - l1 * l1 - l2 * l2) / (2 * l1 * l2)
     bad = np.flatnonzero(np.abs(cos_b) > 1.0)
     if bad.size:
-        raise PlanError(f"target {bad[0]} at {np.sqrt(r2[bad[0]]):.3f} mm from the first axis is out of "
+        raise PlanError(f"target {first + bad[0]} at {np.sqrt(r2[bad[0]]):.3f} mm from the first axis is out of "
                         f"reach (reach {abs(l1 - l2):.3f}..{l1 + l2:.3f} mm)")
     branch = np.sign(beta0) if beta0 != 0 else 1.0
     beta = branch * np.arccos(cos_b)
     q2 = (beta - beta0) / chain.signs[1]
     q2 = (q2 + np.pi) % (2 * np.pi) - np.pi
-    rotated_u2 = np.einsum("nij,j->ni", _rot(chain.signs[1] * q2), chain.u2)
-    v = chain.u1 + rotated_u2
+    c, s = np.cos(chain.signs[1] * q2), np.sin(chain.signs[1] * q2)   # u2 turned by q2
+    v = chain.u1 + np.c_[c * chain.u2[0] - s * chain.u2[1], s * chain.u2[0] + c * chain.u2[1]]
     q1 = (np.arctan2(p[:, 1], p[:, 0]) - np.arctan2(v[:, 1], v[:, 0])) / chain.signs[0]
     q1 = (q1 + np.pi) % (2 * np.pi) - np.pi
     q = np.tile(chain.reference_deg, (p.shape[0], 1))

@@ -110,13 +110,14 @@ class CirclePath:
         sense = np.sign(self.sweep_deg)
         segment = np.where(s < self.approach_mm, 0, np.where(s <= self.approach_mm + arc_len, 1, 2))
         theta = np.radians(self.start_deg) + sense * np.clip(s - self.approach_mm, 0, arc_len) / self.radius_mm
-        radial = np.stack([np.cos(theta), np.sin(theta)], -1)
-        tangent = sense * np.stack([-np.sin(theta), np.cos(theta)], -1)
-        along = np.where(segment == 0, s - self.approach_mm,
-                         np.where(segment == 2, s - self.approach_mm - arc_len, 0.0))
-        xy = self.radius_mm * radial + along[:, None] * tangent
+        cos, sin = np.cos(theta), np.sin(theta)
+        along = sense * np.where(segment == 0, s - self.approach_mm,
+                                 np.where(segment == 2, s - self.approach_mm - arc_len, 0.0))
+        x = self.radius_mm * cos - along * sin       # radial plus tangent, in the plane
+        y = self.radius_mm * sin + along * cos
         angle = np.where(segment == 1, np.degrees(theta), np.nan)
-        return self.centre_mm + xy @ self.basis, angle, segment
+        points = self.centre_mm + x[:, None] * self.basis[0] + y[:, None] * self.basis[1]
+        return points, angle, segment
 
 
 def circle_path(centre_mm, radius_mm: float, basis, *, start_deg: float = 0.0, sweep_deg: float = 360.0,
@@ -137,7 +138,9 @@ def timed_path(path: CirclePath, plan: SamplingPlan, *, dwell_s: float = 0.5):
     n = int(np.floor(total / plan.interval_s)) + 1
     t = np.arange(n) * plan.interval_s
     s = np.clip((t - dwell_s) * speed, 0.0, path.length_mm)
-    points, angle, segment = path.point_at(s)
+    points, angle, segment = np.empty((n, 3)), np.empty(n), np.empty(n, dtype=int)
+    for k in range(0, n, 65536):  # in blocks: the temporaries of point_at stay in cache
+        points[k:k + 65536], angle[k:k + 65536], segment[k:k + 65536] = path.point_at(s[k:k + 65536])
     return t, points, angle, segment
 
 

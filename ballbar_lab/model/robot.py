@@ -270,6 +270,13 @@ class RobotModel:
 
     def tool_position_mm(self, q_deg) -> np.ndarray:
         """Ball centre in the base frame: ``(N, 3)`` for ``(N, dof)`` joint angles, ``(3,)`` for one pose."""
+        rows = np.shape(q_deg)[0] if np.ndim(q_deg) == 2 else 1
+        if rows > kin.POINT_BLOCK:  # in blocks: no N-sized temporaries (they would not stay in cache)
+            q_deg = np.asarray(q_deg)
+            out = np.empty((rows, 3))
+            for k in range(0, rows, kin.POINT_BLOCK):
+                out[k:k + kin.POINT_BLOCK] = self.tool_position_mm(q_deg[k:k + kin.POINT_BLOCK])
+            return out
         q, single = self._q_rad(q_deg)
         a, alpha, d, offset, tool, beta = self._arrays
         p = kin.chain_point(q, a, alpha, d, offset, tool, beta)
