@@ -109,14 +109,19 @@ def wait_for(path, child, timeout_s=60):
 def test_ctrl_c_on_acquire_exits_130_with_an_interrupted_file(tmp_path, source):
     out = tmp_path / "sub" / "x"
     child = subprocess.Popen(
-        [sys.executable, "-m", "ballbar_lab.cli", "acquire", "--simulate", str(source),
+        [sys.executable, "-X", "faulthandler", "-m", "ballbar_lab.cli", "acquire", "--simulate", str(source),
          "--samples", "100000", "--interval-s", "0.001", "-o", str(out), "--progress", "none"],
         env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         wait_for(tmp_path / "sub" / "x.csv", child)
         time.sleep(0.5)
         child.send_signal(signal.SIGINT)
-        _, err = child.communicate(timeout=30)
+        try:
+            _, err = child.communicate(timeout=30)
+        except subprocess.TimeoutExpired:  # say where it was: faulthandler dumps the stacks on SIGABRT
+            child.send_signal(signal.SIGABRT)
+            _, err = child.communicate(timeout=30)
+            pytest.fail("no exit 30 s after Ctrl-C; the child's stacks:\n" + err.decode()[-4000:])
     finally:
         if child.poll() is None:
             child.kill()
