@@ -98,6 +98,13 @@ def test_bad_inputs_are_one_line_and_exit_2_or_3(tmp_path, source, capsys, argv,
     assert message in err_of(capsys, command)
 
 
+def default_sigint():
+    """In the child before exec: Ctrl-C back to its default. A shell without job control starts
+    background jobs (``cmd &``, as CI may run the suite) with SIGINT ignored, and a Python started
+    with SIGINT ignored keeps ignoring it, as it should."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def wait_for(path, child, timeout_s=60):
     deadline = time.monotonic() + timeout_s
     while not path.exists():
@@ -111,7 +118,7 @@ def test_ctrl_c_on_acquire_exits_130_with_an_interrupted_file(tmp_path, source):
     child = subprocess.Popen(
         [sys.executable, "-X", "faulthandler", "-m", "ballbar_lab.cli", "acquire", "--simulate", str(source),
          "--samples", "100000", "--interval-s", "0.001", "-o", str(out), "--progress", "none"],
-        env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_sigint)
     try:
         wait_for(tmp_path / "sub" / "x.csv", child)
         time.sleep(0.5)
@@ -154,7 +161,7 @@ def test_ctrl_c_on_simulate_leaves_the_old_pair_or_a_complete_new_one(tmp_path, 
     child = subprocess.Popen(
         [sys.executable, "-c", SIMULATE, "simulate", str(name), "--samples", "200000",
          "--feedrate-mm-min", "100", "--force"], env=ENV, stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE)
+        stderr=subprocess.PIPE, preexec_fn=default_sigint)
     assert child.stdout.readline() == b"ready\n"
     time.sleep(delay_s)
     child.send_signal(signal.SIGINT)
