@@ -8,26 +8,7 @@ from ballbar_lab.cli import main
 from ballbar_lab.identification.design import predict_std, recommended_tests
 from ballbar_lab.model import catalogue
 
-# The paper's arm written as a user's robot file (a DH table and the roles).
-ROBOT_TOML = """
-name = "my_arm"
-joints = ["J1", "J2", "J3", "J4", "J5", "J6"]
-tool_mm = [0, 100, 150]
-limits_deg = [[-170, 170], [-90, 150], [-80, 180], [-360, 360], [-140, 140], [-360, 360]]
-[dh]
-a_mm = [150, 600, 0, 0, 0, 0]
-alpha_deg = [-90, 180, 90, -90, 90, 0]
-d_mm = [450, 0, 0, 700, 0, 0]
-offset_deg = [0, -90, 0, 0, 0, 0]
-[roles]
-base = "J1"
-shoulder = "J2"
-elbow = "J3"
-wrist_roll = "J4"
-wrist_bend = "J5"
-flange = "J6"
-tool_down_deg = {J1 = 0, J4 = 0, J5 = -90, J6 = 0}
-"""
+from test_catalogue import TOML as ROBOT_TOML  # the paper's arm as a user's robot file
 
 
 def run_json(capsys, *args):
