@@ -79,19 +79,13 @@ def chain_frames(q_rad: np.ndarray, a, alpha, d, offset, beta=None) -> np.ndarra
     return frames
 
 
-#: Poses per block of :func:`chain_point`: the dozen (block, 3) temporaries of a block stay in cache.
+#: Poses per block of :meth:`RobotModel.tool_position_mm`: the dozen (block, 3) temporaries of
+#: :func:`chain_point` stay in cache, so the time per pose does not grow with N.
 POINT_BLOCK = 8192
 
 
 def chain_point(q_rad: np.ndarray, a, alpha, d, offset, tool: np.ndarray, beta=None) -> np.ndarray:
-    """Tool point ``(N, 3)`` in the base frame without storing the intermediate frames (in blocks of
-    :data:`POINT_BLOCK` poses, so the time per pose does not grow with N)."""
-    if q_rad.shape[0] > POINT_BLOCK:
-        out = np.empty((q_rad.shape[0], 3))
-        for start in range(0, q_rad.shape[0], POINT_BLOCK):
-            out[start:start + POINT_BLOCK] = chain_point(q_rad[start:start + POINT_BLOCK], a, alpha, d, offset,
-                                                         tool, beta)
-        return out
+    """Tool point ``(N, 3)`` in the base frame without storing the intermediate frames."""
     for c0, c1, c2, p in _compose(q_rad, a, alpha, d, offset, beta):
         pass
     return p + c0 * tool[0] + c1 * tool[1] + c2 * tool[2]
