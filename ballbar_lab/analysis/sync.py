@@ -27,10 +27,10 @@ from .._checks import positive
 from ..errors import InputError, NoContourError
 from ..files.run import Run
 from .fit import fit_circle
-from .tangent import Contour, find_contour, reading_noise_mm, slope_threshold_for
+from .tangent import SYNC_WINDOW_MM, Contour, find_contour, reading_noise_mm, slope_threshold_for
 
 __all__ = ["Contour", "find_contour", "assign_angles", "synchronise", "slope_threshold_for",
-           "reading_noise_mm", "PLANNED_SLOPE_FRACTION"]
+           "reading_noise_mm", "PLANNED_SLOPE_FRACTION", "SYNC_WINDOW_MM"]
 
 #: Slope threshold as a fraction of the path per sample (:func:`slope_threshold_for`) for
 #: circles with a plan: the crossing falls 0.06 R before the tangent point, in the inner half of
@@ -141,7 +141,7 @@ def _planned(length, contour, nominal, expected, start_deg, sweep_deg, direction
 
 
 def synchronise(run: Run, slope_threshold_mm: float, nominal_mm: float | None = None, *,
-                window_mm: float = 2.0, start_deg: float = 0.0, sweep_deg: float = 360.0,
+                window_mm: float = SYNC_WINDOW_MM, start_deg: float = 0.0, sweep_deg: float = 360.0,
                 direction="ccw", length_offset_mm: float | None = None,
                 expected_samples: float | None = None, trim_deg: float = 0.0,
                 **find_options) -> Run:

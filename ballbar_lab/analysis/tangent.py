@@ -57,6 +57,8 @@ from .._checks import finite_array, is_whole, positive
 from ..errors import InputError, NoContourError
 from ..model._linalg import tall_svd
 
+#: Readings within this of the nominal length are looked at for the contour (mm).
+SYNC_WINDOW_MM = 2.0
 _NOISE_SAMPLES = 2 ** 17   # second differences used to estimate the reading noise (a partition of more leaves the cache)
 _CHUNK = 1 << 16           # samples per chunk of the slope pass (its temporaries stay in cache)
 
@@ -195,7 +197,7 @@ def _check_options(smooth, hold, min_samples, fit_samples, noise_mm):
 
 
 def find_contour(reading_mm, nominal_mm: float, slope_threshold_mm: float,
-                 window_mm: float = 2.0, *, smooth: int = 4, hold: int = 6,
+                 window_mm: float = SYNC_WINDOW_MM, *, smooth: int = 4, hold: int = 6,
                  fit_samples: int | None = None, min_samples: int = 10,
                  noise_mm: float | None = None) -> Contour:
     """Locate the circle between a tangent entry and a tangent exit (see the module's rule).

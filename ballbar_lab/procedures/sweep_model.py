@@ -8,15 +8,13 @@ paper's ±0.5° where its circles stay inside the sync window, narrower on a lon
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 
 from .._checks import finite_array, positive
 from ..analysis.compensation import circle_joint_angles, radial_effect_mm
 from ..analysis.contour import analyse_circle, u_axis_sweep
 from ..analysis.fit import fit_circle
-from ..analysis.sync import synchronise
+from ..analysis.sync import SYNC_WINDOW_MM
 from ..errors import PlanError
 from ..model.errormodel import ErrorModel
 from ..model.inverse import PlanarChain
@@ -151,28 +149,27 @@ def u_circle_scale(nominal, radius_mm: float = 200.0) -> tuple:
     """``(window_mm, k, b)``: the sync window about the nominal radius, and per degree of U zero off
     the optimum the largest deviation ``k`` (mm/deg) of a centred circle of ``radius_mm`` and its
     band ``b`` (mm/deg), by the nominal model."""
-    window = inspect.signature(synchronise).parameters["window_mm"].default
     angle, raw, _ = modelled_circle_mm(nominal, ErrorModel(), 0.5, joint=_elbow(nominal, None),
                                        radius_mm=radius_mm, n=360)
-    return float(window), 2.0 * float(np.max(np.abs(raw - radius_mm))), 2.0 * circle_band_mm(angle, raw)
+    return SYNC_WINDOW_MM, 2.0 * float(np.max(np.abs(raw - radius_mm))), 2.0 * circle_band_mm(angle, raw)
 
 
 def coarse_u_offsets_deg(nominal, datum_deg: float = 0.3, *, radius_mm: float = 200.0,
-                         fraction: float = 0.9) -> tuple:
+                         fraction: float = 0.9, scale=None) -> tuple:
     """The paper's coarse U offsets (±0.25, ±0.5°), narrowed where this arm's circles would leave the sync window.
 
     Each circle of the sweep is centred, but its shape grows with the zero's distance from the
     optimum, and the sync finds a circle only while its lengths stay within the window (2 mm) of
     the nominal radius: a circle ``x`` deg off the optimum deviates by about ``k·x``
-    (:func:`u_circle_scale`). For a U datum error up to ``datum_deg`` the half-width is
-    ``w = min(0.5, fraction · window / k − |datum|)``; PlanError when that no longer straddles the
-    optimum (``w < 1.5 |datum|``).
+    (:func:`u_circle_scale`, or ``scale`` when already computed). For a U datum error up to
+    ``datum_deg`` the half-width is ``w = min(0.5, fraction · window / k − |datum|)``; PlanError
+    when that no longer straddles the optimum (``w < 1.5 |datum|``).
 
     >>> from ballbar_lab.model import catalogue
     >>> coarse_u_offsets_deg(catalogue.robot("fanuc_like")), coarse_u_offsets_deg(catalogue.robot("kr_class"), 0.12)
     ((-0.5, -0.25, 0.0, 0.25, 0.5), (-0.391, -0.196, 0.0, 0.196, 0.391))
     """
-    window, k, _ = u_circle_scale(nominal, positive(radius_mm, "radius_mm"))
+    window, k, _ = u_circle_scale(nominal, positive(radius_mm, "radius_mm")) if scale is None else scale
     datum = abs(float(finite_array(datum_deg, "datum_deg", ndim=0)))
     w = min(0.5, positive(fraction, "fraction") * window / k - datum)
     if w < 1.5 * datum:
@@ -187,8 +184,9 @@ def sized_coarse_offsets_deg(nominal, band_mm: float, *, radius_mm: float = 200.
     """The coarse U sweep for this arm: sized for any datum up to 0.3 deg where that fits, otherwise
     for the datum a circle at the current zero shows by its band ``band_mm`` (``|δ| ≈ band / b``,
     :func:`u_circle_scale`; other errors widen the band, so this errs on the narrow side)."""
+    scale = u_circle_scale(nominal, positive(radius_mm, "radius_mm"))  # once: a modelled circle
     try:
-        return coarse_u_offsets_deg(nominal, radius_mm=radius_mm)
+        return coarse_u_offsets_deg(nominal, radius_mm=radius_mm, scale=scale)
     except PlanError:
-        datum = positive(band_mm, "band_mm") / u_circle_scale(nominal, radius_mm)[2]
-        return coarse_u_offsets_deg(nominal, datum, radius_mm=radius_mm)
+        datum = positive(band_mm, "band_mm") / scale[2]
+        return coarse_u_offsets_deg(nominal, datum, radius_mm=radius_mm, scale=scale)
