@@ -135,6 +135,18 @@ def _reachable_heights(nominal, joint, pose0, base, offset_mm, free, *, min_late
     return [(float(base[2] + dz[i]), poses[i, cols]) for i in order[:max_tries]]
 
 
+def _posed(pose, cols, x) -> np.ndarray:
+    """Poses ``(len(x), dof)``: ``pose`` with the joints ``cols`` (the first ``x.shape[1]``) set to ``x``."""
+    out = np.repeat(pose[None], len(x), axis=0)
+    out[:, cols[:x.shape[1]]] = x
+    return out
+
+
+def _in_limits(nominal, pose) -> bool:
+    limits = np.array(nominal.limits_deg)
+    return bool(np.all(pose >= limits[:, 0]) and np.all(pose <= limits[:, 1]))
+
+
 def _aim(nominal, joint, pose0, base, offset_mm, free, *, min_lateral_mm, max_length_mm, min_lever_mm=300.0,
          start=None, start_length=None, near=None):
     """Pose (the ``free`` joints) putting the joint's axis ``offset_mm`` from the base ball, across
@@ -146,17 +158,11 @@ def _aim(nominal, joint, pose0, base, offset_mm, free, *, min_lateral_mm, max_le
     Returns (pose, link length) or None when no such pose exists.
     """
     cols = [nominal.joint_index(j) for j in free]
-
-    def poses_of(x):
-        p = np.repeat(pose0[None], len(x), axis=0)
-        p[:, cols[:x.shape[1]]] = x
-        return p
-
-    limits = np.array(nominal.limits_deg)
+    poses_of = lambda x: _posed(pose0, cols, x)  # noqa: E731
 
     def usable(pose):
         _, lateral, length, rho = _set_up_batch(nominal, joint, pose[None], base, offset_mm)
-        if np.any(pose < limits[:, 0]) or np.any(pose > limits[:, 1]):
+        if not _in_limits(nominal, pose):
             return False
         return lateral[0] >= min_lateral_mm and length[0] <= max_length_mm + 100.0 and rho[0] >= min_lever_mm
 
@@ -203,18 +209,10 @@ def _jogged(nominal, joint, pose, base, offset_mm, free, length_mm):
     """``pose`` with the ``free`` joints moved so that the ball is ``length_mm`` from the believed base
     ball (same axis offset), or None where no pose within the joint limits does it."""
     cols = [nominal.joint_index(j) for j in free]
-
-    def poses_of(x):
-        p = np.repeat(pose[None], len(x), axis=0)
-        p[:, cols] = x
-        return p
-
-    x = _newton(lambda y: _set_up_batch(nominal, joint, poses_of(y), base, offset_mm, length_mm)[0], pose[cols])
-    if x is None:
-        return None
-    out = poses_of(x[None])[0]
-    limits = np.array(nominal.limits_deg)
-    return out if np.all(out >= limits[:, 0]) and np.all(out <= limits[:, 1]) else None
+    x = _newton(lambda y: _set_up_batch(nominal, joint, _posed(pose, cols, y), base, offset_mm, length_mm)[0],
+                pose[cols])
+    out = None if x is None else _posed(pose, cols, x[None])[0]
+    return out if out is not None and _in_limits(nominal, out) else None
 
 
 #: Jogs (mm along the link) tried when the link does not fit after a long base-ball move: the
