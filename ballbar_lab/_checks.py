@@ -29,9 +29,15 @@ def finite_array(value, name: str, *, ndim: int | None = None, shape: tuple | No
     if min_len is not None and (arr.ndim == 0 or arr.shape[0] < min_len):
         got = 0 if arr.ndim == 0 else arr.shape[0]
         raise InputError(f"{name} needs at least {min_len} entries, got {got}")
-    if not np.all(np.isfinite(arr)):
+    if not all_finite(arr):
         raise InputError(f"{name} contains NaN or infinite values")
     return arr
+
+
+def all_finite(arr: np.ndarray) -> bool:
+    """True when a float array holds no NaN or inf, without an array-sized temporary: min and
+    max propagate NaN and are ±inf if any value is."""
+    return arr.size == 0 or bool(np.isfinite(arr.min()) and np.isfinite(arr.max()))
 
 
 def positive(value, name: str) -> float:

@@ -7,11 +7,28 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def test_committed_data_is_what_the_package_builds(tmp_path):
+    """Same files, columns, rows and sidecars; values to one unit in their 12th digit: the CPU's
+    sin/cos may differ by an ulp, which moves a value's 12-digit rounding now and then."""
+    import numpy as np
+    from ballbar_lab.files.run import load_run
     written = build(tmp_path)
     assert len(written) == 9
     for path in written:
         committed = DATA / path.name
-        assert committed.read_bytes() == path.read_bytes(), f"data/{path.name} differs: rebuild it"
+        if path.suffix == ".md":
+            assert committed.read_text() == path.read_text(), f"data/{path.name} differs: rebuild it"
+        elif path.suffix == ".json":
+            built, kept = json.loads(path.read_text()), json.loads(committed.read_text())
+            for meta in (built, kept):
+                meta["data_file"].pop("sha256")   # the CSV's digest: its values are compared below
+            assert built == kept, f"data/{path.name} differs: rebuild it"
+        else:
+            built, kept = load_run(path), load_run(committed)
+            assert built.columns == kept.columns and len(built) == len(kept), path.name
+            for name in built.columns:
+                a, b = built.column(name), kept.column(name)
+                np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-15,
+                                           err_msg=f"data/{path.name} {name} differs: rebuild it")
 
 
 def test_every_data_file_says_it_is_simulated():

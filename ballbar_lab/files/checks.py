@@ -22,6 +22,7 @@ import weakref
 
 import numpy as np
 
+from .._checks import all_finite
 from ..errors import RunFileError
 from .format import round12
 
@@ -146,10 +147,9 @@ def validate_columns(columns: dict, meta: dict) -> None:
         raise RunFileError(f"a {procedure} run needs one of the columns {MEASUREMENT_COLUMNS}; "
                            f"got {sorted(cols)}")
     for name, values in columns.items():
-        finite = np.isfinite(values)
-        if not finite.all():
+        if not all_finite(values):
             raise RunFileError(f"column {name!r} holds NaN or inf at row "
-                               f"{int(np.argmin(finite))}")
+                               f"{int(np.argmin(np.isfinite(values)))}")
     t = columns.get("time_s")
     if t is not None and len(t) > 1:
         step = np.diff(t)
@@ -236,7 +236,8 @@ def float_columns(table) -> dict:
                    else np.asarray(col))
             if arr.dtype.kind not in "biuf":
                 raise RunFileError(f"column {name!r} is not numeric (dtype {arr.dtype})")
-            arr = arr.astype(float, copy=False).ravel()
+            arr = arr.astype(float, copy=False)
+            arr = arr if arr.ndim == 1 else arr.ravel()   # a strided column is rounded as it is
         if length is not None and arr.shape[0] != length:
             raise RunFileError(f"table columns must have equal lengths: {name!r} has "
                                f"{arr.shape[0]} values, the first column {length}")

@@ -40,9 +40,10 @@ __all__ = ["FLOAT_FORMAT", "round12", "round12_reference", "format_rows", "csv_h
 
 FLOAT_FORMAT = "%.12g"
 BLOCK_ROWS = 65536
-# values per block of round12: its temporaries (64 KiB each) stay below the allocator's mmap
-# threshold and in cache; 2-3x faster at 10^6 values than blocks of BLOCK_ROWS
-ROUND_BLOCK = 8192
+# values per block of round12: its temporaries (32 KiB each) stay in cache and on the
+# allocator's heap (see model.kinematics.POINT_BLOCK); 2-3x faster at 10^6 values than blocks
+# of BLOCK_ROWS
+ROUND_BLOCK = 4096
 # Exactly representable powers of ten (10**k for |k| <= 22), the scale of the fast path.
 _P10 = np.array([float(10 ** k) for k in range(23)])
 
@@ -72,9 +73,9 @@ def round12(values, *, out: np.ndarray | None = None) -> np.ndarray:
         for start in range(0, x.size, ROUND_BLOCK):  # block by block: in place is safe
             out[start:start + ROUND_BLOCK] = _round12_block(x[start:start + ROUND_BLOCK])
         return out
-    flat = x.ravel()
+    flat = x if x.ndim == 1 else x.ravel()   # a 1-D strided view is read block by block
     if flat.size > ROUND_BLOCK:  # in blocks: the temporaries stay small for any length
-        out = np.empty_like(flat)
+        out = np.empty(flat.shape)
         for start in range(0, flat.size, ROUND_BLOCK):
             out[start:start + ROUND_BLOCK] = _round12_block(flat[start:start + ROUND_BLOCK])
         return out.reshape(x.shape)

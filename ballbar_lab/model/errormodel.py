@@ -139,11 +139,15 @@ class ErrorModel:
         physical shaft angle. ``q_cmd_deg`` is the ``(N, dof)`` commanded trajectory in time
         order: backlash depends on it.
         """
-        q = np.array(finite_array(q_cmd_deg, "q_cmd_deg", ndim=2), dtype=float)
+        q = finite_array(q_cmd_deg, "q_cmd_deg", ndim=2)
         names = tuple(joint_names)
         if q.shape[1] != len(names):
             raise InputError(f"q_cmd_deg has {q.shape[1]} columns for {len(names)} joints")
-        out = q.copy()
+        if not any(self.backlash_deg.get(name, 0.0) or name in self.gear for name in names):
+            view = q.view()   # nothing to add: a read-only view instead of a copy
+            view.flags.writeable = False
+            return view
+        out = np.array(q)   # one copy: the commanded angles are only read
         for j, name in enumerate(names):
             width = self.backlash_deg.get(name, 0.0)
             if width:
@@ -164,6 +168,12 @@ class ErrorModel:
         """Where the physical ball really is, ``(N, 3)``, for a commanded trajectory ``(N, dof)``."""
         model = self.physical_model(nominal)
         return model.tool_position_mm(self.physical_q_deg(q_cmd_deg, model.joint_names))
+
+    def distance_mm(self, nominal: RobotModel, q_cmd_deg, point_mm) -> np.ndarray:
+        """Distances ``(N,)`` from the physical ball to a fixed point (a base ball) along a
+        commanded trajectory ``(N, dof)``: :meth:`ball_position_mm` without its ``(N, 3)`` array."""
+        model = self.physical_model(nominal)
+        return model.distance_mm(self.physical_q_deg(q_cmd_deg, model.joint_names), point_mm)
 
     def with_datum(self, joint: str, delta_deg: float) -> "ErrorModel":
         """A copy whose datum error of ``joint`` is increased by ``delta_deg`` (e.g. a zero change)."""

@@ -111,13 +111,15 @@ def planar_ik(chain: PlanarChain, targets_mm) -> np.ndarray:
     """
     targets = finite_array(targets_mm, "targets_mm", shape=(None, 3))
     if targets.shape[0] > IK_BLOCK:  # in blocks: the dozen N-sized temporaries stay in cache
-        return np.concatenate([_planar_ik(chain, targets[k:k + IK_BLOCK], k)
-                               for k in range(0, targets.shape[0], IK_BLOCK)])
+        q = np.empty((targets.shape[0], chain.model.dof))
+        for k in range(0, targets.shape[0], IK_BLOCK):
+            q[k:k + IK_BLOCK] = _planar_ik(chain, targets[k:k + IK_BLOCK], k)
+        return q
     return _planar_ik(chain, targets, 0)
 
 
 #: Targets per block of :func:`planar_ik`.
-IK_BLOCK = 65536
+IK_BLOCK = 8192
 
 
 def _planar_ik(chain: PlanarChain, targets: np.ndarray, first: int) -> np.ndarray:

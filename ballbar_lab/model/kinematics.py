@@ -79,9 +79,13 @@ def chain_frames(q_rad: np.ndarray, a, alpha, d, offset, beta=None) -> np.ndarra
     return frames
 
 
-#: Poses per block of :meth:`RobotModel.tool_position_mm`: the dozen (block, 3) temporaries of
-#: :func:`chain_point` stay in cache, so the time per pose does not grow with N.
-POINT_BLOCK = 8192
+#: Poses per block of :meth:`RobotModel.tool_position_mm`: the dozen (block, 3) and (block, 6)
+#: temporaries of :func:`chain_point` stay in cache, so the time per pose does not grow with N.
+#: They also stay under 64 KiB, which glibc's allocator reuses from its heap; once a record's
+#: arrays pass its 32 MiB mmap ceiling it no longer adapts, and larger block temporaries are
+#: handed back to the kernel and faulted in again at every block (at 10**7 poses, 8192-pose
+#: blocks took 7.9 s of CPU against 5.2 s for these, 2.8 s against 0.15 s in the kernel).
+POINT_BLOCK = 1024
 
 
 def chain_point(q_rad: np.ndarray, a, alpha, d, offset, tool: np.ndarray, beta=None) -> np.ndarray:

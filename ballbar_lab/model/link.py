@@ -32,6 +32,10 @@ class TravelWarning(UserWarning):
     """A planned test uses more than 80 % of the transducer's travel."""
 
 
+#: Samples per block of the velocity check.
+_VELOCITY_BLOCK = 4096
+
+
 @dataclass(frozen=True)
 class Transducer:
     """Length gauge data (defaults: Heidenhain MT 12 (B) on its counter).
@@ -58,7 +62,10 @@ class Transducer:
     def quantise(self, reading_mm) -> np.ndarray:
         """Round readings to the display resolution."""
         step = self.resolution_um * 1e-3
-        return np.round(np.asarray(reading_mm, dtype=float) / step) * step
+        counts = np.asarray(reading_mm, dtype=float) / step   # a new array, rounded in place
+        np.round(counts, out=counts)
+        counts *= step
+        return counts
 
     def check_travel(self, reading_mm, what: str = "reading_mm") -> np.ndarray:
         """Return readings as an array, raising OutOfTravelError at the first one outside the travel."""
@@ -76,7 +83,10 @@ class Transducer:
         r = np.asarray(reading_mm, dtype=float)
         if t.size < 2:
             return 0.0
-        speed = float(np.max(np.abs(np.diff(r)) / np.maximum(np.diff(t), 1e-12)))
+        speed = 0.0
+        for k in range(0, t.size - 1, _VELOCITY_BLOCK):   # blocks: no N-sized temporaries
+            i = slice(k, min(k + _VELOCITY_BLOCK + 1, t.size))
+            speed = max(speed, float(np.max(np.abs(np.diff(r[i])) / np.maximum(np.diff(t[i]), 1e-12))))
         if speed > self.max_velocity_mm_s:
             raise PlanError(f"the link changes length at {speed:.1f} mm/s, above the transducer's "
                             f"{self.max_velocity_mm_s:g} mm/s")

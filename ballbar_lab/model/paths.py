@@ -136,12 +136,18 @@ def timed_path(path: CirclePath, plan: SamplingPlan, *, dwell_s: float = 0.5):
     speed = plan.feedrate_mm_min / 60.0
     total = path.length_mm / speed + 2 * dwell_s
     n = int(np.floor(total / plan.interval_s)) + 1
-    t = np.arange(n) * plan.interval_s
-    s = np.clip((t - dwell_s) * speed, 0.0, path.length_mm)
+    t = np.arange(n, dtype=float)
+    t *= plan.interval_s
     points, angle, segment = np.empty((n, 3)), np.empty(n), np.empty(n, dtype=int)
-    for k in range(0, n, 65536):  # in blocks: the temporaries of point_at stay in cache
-        points[k:k + 65536], angle[k:k + 65536], segment[k:k + 65536] = path.point_at(s[k:k + 65536])
+    for k in range(0, n, PATH_BLOCK):  # in blocks: the temporaries of point_at stay in cache
+        s = np.clip((t[k:k + PATH_BLOCK] - dwell_s) * speed, 0.0, path.length_mm)
+        points[k:k + PATH_BLOCK], angle[k:k + PATH_BLOCK], segment[k:k + PATH_BLOCK] = path.point_at(s)
     return t, points, angle, segment
+
+
+#: Samples per block of :func:`timed_path`: its temporaries stay under 64 KiB (see
+#: :data:`~ballbar_lab.model.kinematics.POINT_BLOCK` for why that matters at 10**7 samples).
+PATH_BLOCK = 2048
 
 
 def joint_move(q_start_deg, joint_index: int, angles_deg, *, speed_deg_s: float, interval_s: float,

@@ -285,6 +285,17 @@ class RobotModel:
             p = p @ b[:3, :3].T + b[:3, 3]
         return p[0] if single else p
 
+    def distance_mm(self, q_deg, point_mm) -> np.ndarray:
+        """Distance ``(N,)`` from the ball to a fixed point ``(3,)`` for ``(N, dof)`` joint angles,
+        in blocks of poses (no ``(N, 3)`` positions are kept)."""
+        q = np.atleast_2d(np.asarray(q_deg, dtype=float))
+        point = finite_array(point_mm, "point_mm", shape=(3,))
+        out = np.empty(q.shape[0])
+        for k in range(0, q.shape[0], kin.POINT_BLOCK):
+            out[k:k + kin.POINT_BLOCK] = np.linalg.norm(
+                self.tool_position_mm(q[k:k + kin.POINT_BLOCK]) - point, axis=1)
+        return out
+
     def jacobian_mm_per_deg(self, q_deg) -> np.ndarray:
         """d(ball centre)/d(joint angle): ``(N, 3, dof)`` mm per degree (``(3, dof)`` for one pose)."""
         _z, _o, _p, jac = self.axes(q_deg, jacobian=True)

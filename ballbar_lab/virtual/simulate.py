@@ -48,6 +48,11 @@ class VirtualRobot:
         """True ball centres ``(N, 3)`` for a commanded trajectory ``(N, dof)`` in time order."""
         return self.errors.ball_position_mm(self.nominal, q_cmd_deg)
 
+    def distance_mm(self, q_cmd_deg, point_mm) -> np.ndarray:
+        """True distances ``(N,)`` from the ball to ``point_mm`` (the base ball) for a commanded
+        trajectory ``(N, dof)`` in time order."""
+        return self.errors.distance_mm(self.nominal, q_cmd_deg, point_mm)
+
     def with_zero_change(self, joint: str, change_deg: float) -> "VirtualRobot":
         """The robot after its controller's zero of ``joint`` is changed by ``change_deg``.
 
@@ -62,13 +67,21 @@ class VirtualRobot:
         return VirtualRobot(self.nominal, self.errors.remastered(correction_deg))
 
 
+#: Noise values drawn per call of the generator in :func:`gauge_readings`.
+_NOISE_BLOCK = 4096
+
+
 def gauge_readings(length_mm: np.ndarray, link: LinkSetting, rng: np.random.Generator) -> np.ndarray:
     """What the gauge shows for true lengths: noise, quantisation, and the travel check."""
     if not isinstance(rng, np.random.Generator):
         raise InputError("rng must be a numpy.random.Generator (e.g. np.random.default_rng(seed))")
     tr = link.transducer
-    reading = link.fixture_reading_mm + (length_mm - link.base_length_mm)
-    reading = reading + rng.normal(0.0, tr.noise_um * 1e-3, size=reading.shape)
+    reading = np.asarray(length_mm, dtype=float) - link.base_length_mm   # in place from here
+    reading += link.fixture_reading_mm
+    flat = reading.reshape(-1)
+    for k in range(0, flat.size, _NOISE_BLOCK):   # the same draws as one call, without an N-sized one
+        block = flat[k:k + _NOISE_BLOCK]
+        block += rng.normal(0.0, tr.noise_um * 1e-3, size=block.shape)
     reading = tr.quantise(reading)
     tr.check_travel(reading, "simulated reading_mm")
     return reading
@@ -84,7 +97,7 @@ def simulate_motion(robot: VirtualRobot, time_s, q_cmd_deg, base_ball_mm, link: 
     t = finite_array(time_s, "time_s", ndim=1, min_len=2)
     q = finite_array(q_cmd_deg, "q_cmd_deg", shape=(t.size, robot.nominal.dof))
     base = finite_array(base_ball_mm, "base_ball_mm", shape=(3,))
-    length = np.linalg.norm(robot.ball_position_mm(q) - base, axis=1)
+    length = robot.distance_mm(q, base)
     reading = gauge_readings(length, link, rng)
     link.transducer.check_velocity(t, reading)
     columns = {"time_s": t, "reading_mm": reading}
