@@ -5,6 +5,7 @@ import pytest
 
 from ballbar_lab.errors import InputError, NoContourError
 from ballbar_lab.files.run import Run, load_run, save_run
+from ballbar_lab.analysis import _runs
 from ballbar_lab.analysis.sync import Contour, assign_angles, find_contour, synchronise
 
 
@@ -222,3 +223,48 @@ def test_trim_removes_the_samples_near_the_tangent_points():
             synchronise(raw, planned_threshold(n), trim_deg=bad)
     with pytest.raises(InputError, match="expected_samples"):
         synchronise(raw, planned_threshold(n), expected_samples=0.0)
+
+
+def _random_masks(rng):
+    """Masks with long and short runs, all true, all false, empty and one entry."""
+    yield from (np.zeros(0, bool), np.ones(1, bool), np.zeros(1, bool), np.ones(40, bool),
+                np.zeros(40, bool))
+    for _ in range(100):
+        size, p_change = int(rng.integers(1, 80)), rng.choice([0.05, 0.3, 0.7])
+        yield (rng.random() < 0.5) ^ (np.cumsum(rng.random(size) < p_change) % 2 == 1)
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 1 << 16])
+def test_interval_holds_match_their_brute_force_definition(monkeypatch, chunk):
+    # chunks smaller than the masks put run bounds on every chunk boundary
+    monkeypatch.setattr(_runs, "_CHUNK", chunk)
+    rng = np.random.default_rng(17)
+    for mask in _random_masks(rng):
+        n = mask.size
+        starts, ends = _runs.true_runs(mask)
+        for bounds, value in ((starts, ends), True), (_runs.false_runs(starts, ends, n), False):
+            truth = [(i, i + len(g)) for i, g in _grouped(mask) if g[0] == value]
+            assert list(zip(bounds[0].tolist(), bounds[1].tolist())) == truth
+        for hold in (1, 2, 6, 50):
+            for holds, want in ((_runs.Holds(starts, ends, hold), mask),
+                                (_runs.Holds(*_runs.false_runs(starts, ends, n), hold), ~mask)):
+                at = [j for j in range(n - hold + 1) if want[j:j + hold].all()]
+                for p in range(-1, n + 2):
+                    assert holds.first(p) == next((j for j in at if j >= p), None), (mask, hold, p)
+                    assert holds.last(p) == next((j for j in at[::-1] if j + hold <= p), None)
+        for lo in range(0, n + 1, max(n // 7, 1)):
+            for hi in (lo, min((lo + n) // 2 + 1, n), n):
+                falses = [i for i in range(lo, hi) if not mask[i]]
+                assert _runs.first_false(mask, lo, hi) == (falses[0] if falses else None)
+                assert _runs.last_false(mask, lo, hi) == (falses[-1] if falses else None)
+
+
+def _grouped(mask):
+    """(first index, entries) of each stretch of equal entries."""
+    i = 0
+    while i < mask.size:
+        j = i
+        while j < mask.size and mask[j] == mask[i]:
+            j += 1
+        yield i, mask[i:j]
+        i = j

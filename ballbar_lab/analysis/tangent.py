@@ -56,6 +56,7 @@ import numpy as np
 from .._checks import finite_array, is_whole, positive
 from ..errors import InputError, NoContourError
 from ..model._linalg import tall_svd
+from ._runs import Holds, false_runs, first_false, last_false, true_runs
 
 #: Readings within this of the nominal length are looked at for the contour (mm).
 SYNC_WINDOW_MM = 2.0
@@ -130,17 +131,6 @@ def reading_noise_mm(reading_mm) -> float:
     return float(np.sqrt(sq.mean() / 6.0))
 
 
-def _runs_of(mask: np.ndarray, hold: int) -> np.ndarray:
-    """Indices j where mask[j:j+hold] are all true (cumulative sums: O(N) for any hold)."""
-    if mask.size < hold:
-        return np.zeros(0, dtype=int)
-    # int32 counts where they fit: the cumulative sum of a bool runs ~3x faster than in int64
-    counts = np.empty(mask.size + 1, dtype=np.int32 if mask.size < 2 ** 31 - 1 else np.int64)
-    counts[0] = 0
-    np.cumsum(mask, dtype=counts.dtype, out=counts[1:])
-    return np.flatnonzero(counts[hold:] - counts[:-hold] == hold)
-
-
 def _chords(r: np.ndarray, m: int, lo: int, hi: int) -> np.ndarray:
     """Slopes per sample of the chords ``j`` in lo..hi-1: ``(r[j + m] - r[j]) / m``."""
     hi = min(hi, r.size - m)
@@ -148,9 +138,9 @@ def _chords(r: np.ndarray, m: int, lo: int, hi: int) -> np.ndarray:
 
 
 def _masks(r, nominal, window, m, thr):
-    """``near`` (N,): within the window; ``flat`` and ``inside`` (N - m,): chord j flatter than
-    the threshold with both ends near, and both ends near. Built a cache-sized chunk at a time:
-    no N-sized float temporaries (a record may hold 10**7 samples)."""
+    """``near`` (N,): within the window; ``flat`` (N - m,): chord j flatter than the threshold
+    with both ends near. Built a cache-sized chunk at a time: no N-sized temporaries (a record
+    may hold 10**7 samples)."""
     n = r.size
     near = np.empty(n, dtype=bool)
     flat = np.empty(n - m, dtype=bool)
@@ -159,10 +149,24 @@ def _masks(r, nominal, window, m, thr):
         np.less_equal(np.abs(off, out=off), window, out=near[lo:lo + _CHUNK])
     for lo in range(0, n - m, _CHUNK):
         chord = _chords(r, m, lo, lo + _CHUNK)
-        np.less(np.abs(chord, out=chord), thr, out=flat[lo:lo + chord.size])
-    inside = near[:-m] & near[m:]
-    flat &= inside
-    return near, flat, inside
+        part = flat[lo:lo + chord.size]
+        np.less(np.abs(chord, out=chord), thr, out=part)
+        part &= near[lo:lo + chord.size]
+        part &= near[lo + m:lo + m + chord.size]
+    return near, flat
+
+
+def _inside(near, m, j) -> bool:
+    """Both ends of chord j within the window."""
+    return bool(near[j] and near[j + m])
+
+
+def _first_outside(near, m, j):
+    """The first chord i >= j with an end outside the window, or None."""
+    first_end = first_false(near, j, near.size - m)
+    last_end = first_false(near, j + m, near.size)
+    found = [i for i in (first_end, None if last_end is None else last_end - m) if i is not None]
+    return min(found, default=None)
 
 
 def _vertex(length: np.ndarray, lo: int, hi: int, low: float, high: float):
@@ -253,28 +257,26 @@ def find_contour(reading_mm, nominal_mm: float, slope_threshold_mm: float,
             f"slope_threshold_mm={thr:g} is below what the reading noise ({sigma * 1e3:.3g} um "
             f"rms) allows: chords of {m} samples would be needed; pass a larger threshold "
             "(slope_threshold_for) or noise_mm")
-    near, flat, inside = _masks(r, nominal, window, m, thr)
+    near, flat = _masks(r, nominal, window, m, thr)
     if not near.any():
         closest = float(np.min(np.abs(r - nominal)))
         raise NoContourError(f"the readings never come within window_mm={window:g} of the "
                              f"nominal {nominal:g} mm (closest {closest:.3f} mm away): wrong "
                              "nominal radius, link setting or reading offset?")
     i0 = int(np.argmax(near))
-    entries = _runs_of(flat, hold)
-    entries = entries[entries >= i0]
-    if entries.size == 0:
+    runs = true_runs(flat)
+    entries = Holds(*runs, hold)                        # j with flat[j:j + hold] all true
+    exits = Holds(*false_runs(*runs, flat.size), hold)  # ... all false
+    if entries.first(i0) is None:
         raise NoContourError(f"the slope never stays below slope_threshold_mm={thr:g} for "
                              f"{hold} chords within the window: no circle in the readings, or "
                              "the threshold is below the noise")
-    exits_all = _runs_of(~flat, hold)
     segments, p = [], i0
     while True:   # flat segments: an entry and the next exit
-        k = np.searchsorted(entries, p)
-        if k >= entries.size:
+        j_a = entries.first(p)
+        if j_a is None:
             break
-        j_a = int(entries[k])
-        e = np.searchsorted(exits_all, j_a + 1)
-        j_b = int(exits_all[e]) if e < exits_all.size else None
+        j_b = exits.first(j_a + 1)
         segments.append((j_a, j_b))
         if j_b is None:
             break
@@ -283,8 +285,9 @@ def find_contour(reading_mm, nominal_mm: float, slope_threshold_mm: float,
     # ones, out of the window or at the end of the record; a robot standing still inside the
     # window is flat with neither.
     circles = [(a, b) for a, b in segments
-               if a > 0 and (_chords(r, m, max(a - hold, 0), a).mean() < 0 or not inside[a - 1])
-               and (b is None or _chords(r, m, b, b + hold).mean() > 0 or not inside[b])]
+               if a > 0 and (_chords(r, m, max(a - hold, 0), a).mean() < 0
+                             or not _inside(near, m, a - 1))
+               and (b is None or _chords(r, m, b, b + hold).mean() > 0 or not _inside(near, m, b))]
     if not circles:
         raise NoContourError(
             f"the readings settle below slope_threshold_mm={thr:g} in {len(segments)} stretch(es), "
@@ -299,16 +302,17 @@ def find_contour(reading_mm, nominal_mm: float, slope_threshold_mm: float,
     if m > smooth:
         notes.append(f"chords of {m} samples for {sigma * 1e3:.3g} um reading noise")
     span = r.size if fit_samples is None else int(fit_samples)
-    ok = near[:-1] & near[1:]
 
     # Entry: chord j_in - 1 is steep, so the tangent point lies after sample j_in - 1, and the
     # samples up to there, back to where the series entered the window or the robot stood
     # still, are on the approach line.
-    outside = np.flatnonzero(~ok[:max(j_in - 1, 0)])
-    first = int(outside[-1]) + 1 if outside.size else 0
-    still = _runs_of(flat[:max(j_in - 1, 0)], hold)   # where the path stood still before
-    if still.size:
-        first = max(first, int(still[-1]) + hold + m)
+    before = max(j_in - 1, 0)
+    # the line starts after the last i < before with near[i] and near[i + 1] not both true
+    out = last_false(near, 0, before + 1) if before else None
+    first = 0 if out is None else min(out, before - 1) + 1
+    still = entries.last(before)   # where the path stood still before
+    if still is not None:
+        first = max(first, still + hold + m)
     lo = max(first, j_in - 1 - span)
     root = _vertex(r, lo, j_in, j_in - 1.0, j_in + (j_in - lo))
     if root is not None:   # again with the line's samples up to 2 chords before the vertex
@@ -327,11 +331,9 @@ def find_contour(reading_mm, nominal_mm: float, slope_threshold_mm: float,
     else:
         # Exit: chord j_out rises, so the tangent point lies before sample j_out + m. The fit
         # stops where the path stops or turns (`hold` flat chords, or leaving the window).
-        stops = _runs_of(flat[j_out:], hold)
-        leaves = np.flatnonzero(~inside[j_out:])
-        jf = j_out + min(int(stops[0]) if stops.size else r.size,
-                         int(leaves[0]) if leaves.size else r.size)
-        jf = min(jf, r.size)
+        stop = entries.first(j_out)
+        leave = _first_outside(near, m, j_out)
+        jf = min([r.size] + [j for j in (stop, leave) if j is not None])
         hi = min(jf, j_out + m + span)
         low = j_out - (hi - j_out)
         root = _vertex(r, j_out + m, hi, low, float(j_out + m))
