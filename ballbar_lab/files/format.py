@@ -40,10 +40,9 @@ __all__ = ["FLOAT_FORMAT", "round12", "round12_reference", "format_rows", "csv_h
 
 FLOAT_FORMAT = "%.12g"
 BLOCK_ROWS = 65536
-# values per block of round12: its temporaries (32 KiB each) stay in cache and on the
-# allocator's heap (see model.kinematics.POINT_BLOCK); 2-3x faster at 10^6 values than blocks
-# of BLOCK_ROWS
-ROUND_BLOCK = 4096
+# values per block of round12: its temporaries (64 KiB each) stay below the allocator's mmap
+# threshold and in cache; 2-3x faster at 10^6 values than blocks of BLOCK_ROWS
+ROUND_BLOCK = 8192
 # Exactly representable powers of ten (10**k for |k| <= 22), the scale of the fast path.
 _P10 = np.array([float(10 ** k) for k in range(23)])
 

@@ -79,8 +79,14 @@ class PlanarChain:
         return np.einsum("nij,nj->ni", r1, self.u1 + np.einsum("nij,j->ni", r2, self.u2))
 
     def to_plane(self, points_mm) -> np.ndarray:
-        """3-D points ``(N, 3)`` -> plane coordinates ``(N, 2)`` relative to S."""
-        return (np.atleast_2d(points_mm) - self.shoulder_mm) @ self.basis.T
+        """3-D points ``(N, 3)`` -> plane coordinates ``(N, 2)`` relative to S.
+
+        Written out rather than as a matrix product: BLAS may round a row differently with the
+        number of rows, and each row's value should not depend on the block it is computed in.
+        """
+        d = np.atleast_2d(points_mm) - self.shoulder_mm
+        b = self.basis
+        return d[:, 0:1] * b[:, 0] + d[:, 1:2] * b[:, 1] + d[:, 2:3] * b[:, 2]
 
     def from_plane(self, xy_mm) -> np.ndarray:
         """Plane coordinates ``(N, 2)`` relative to S -> 3-D points on the ball's plane ``(N, 3)``."""
@@ -110,19 +116,20 @@ def planar_ik(chain: PlanarChain, targets_mm) -> np.ndarray:
     [[1000.0, -100.0, 1250.0]]
     """
     targets = finite_array(targets_mm, "targets_mm", shape=(None, 3))
-    if targets.shape[0] > IK_BLOCK:  # in blocks: the dozen N-sized temporaries stay in cache
-        q = np.empty((targets.shape[0], chain.model.dof))
-        for k in range(0, targets.shape[0], IK_BLOCK):
-            q[k:k + IK_BLOCK] = _planar_ik(chain, targets[k:k + IK_BLOCK], k)
-        return q
-    return _planar_ik(chain, targets, 0)
+    q = np.empty((targets.shape[0], chain.model.dof))
+    q[:] = chain.reference_deg
+    for k in range(0, targets.shape[0], IK_BLOCK):  # in blocks: the temporaries stay in cache
+        _planar_ik(chain, targets[k:k + IK_BLOCK], k, q[k:k + IK_BLOCK])
+    return q
 
 
-#: Targets per block of :func:`planar_ik`.
-IK_BLOCK = 8192
+#: Targets per block of :func:`planar_ik`: its temporaries stay under 64 KiB (see
+#: :data:`~ballbar_lab.model.kinematics.POINT_BLOCK` for why that matters at 10**7 samples).
+IK_BLOCK = 2048
 
 
-def _planar_ik(chain: PlanarChain, targets: np.ndarray, first: int) -> np.ndarray:
+def _planar_ik(chain: PlanarChain, targets: np.ndarray, first: int, out: np.ndarray) -> None:
+    """The two joints' angles for ``targets`` (rows ``first``.. of the whole) into ``out``."""
     p = chain.to_plane(targets)
     l1, l2 = np.linalg.norm(chain.u1), np.linalg.norm(chain.u2)
     beta0 = np.arctan2(chain.u1[0] * chain.u2[1] - chain.u1[1] * chain.u2[0], chain.u1 @ chain.u2)
@@ -137,14 +144,13 @@ def _planar_ik(chain: PlanarChain, targets: np.ndarray, first: int) -> np.ndarra
     q2 = (beta - beta0) / chain.signs[1]
     q2 = (q2 + np.pi) % (2 * np.pi) - np.pi
     c, s = np.cos(chain.signs[1] * q2), np.sin(chain.signs[1] * q2)   # u2 turned by q2
-    v = chain.u1 + np.c_[c * chain.u2[0] - s * chain.u2[1], s * chain.u2[0] + c * chain.u2[1]]
-    q1 = (np.arctan2(p[:, 1], p[:, 0]) - np.arctan2(v[:, 1], v[:, 0])) / chain.signs[0]
+    u1, u2 = chain.u1, chain.u2
+    vx, vy = u1[0] + (c * u2[0] - s * u2[1]), u1[1] + (s * u2[0] + c * u2[1])
+    q1 = (np.arctan2(p[:, 1], p[:, 0]) - np.arctan2(vy, vx)) / chain.signs[0]
     q1 = (q1 + np.pi) % (2 * np.pi) - np.pi
-    q = np.tile(chain.reference_deg, (p.shape[0], 1))
     i1, i2 = (chain.model.joint_index(j) for j in chain.joints)
-    q[:, i1] = np.degrees(q1)
-    q[:, i2] = np.degrees(q2)
-    return q
+    out[:, i1] = np.degrees(q1)
+    out[:, i2] = np.degrees(q2)
 
 
 def numeric_ik(model: RobotModel, targets_mm, q0_deg, moving=None, *,

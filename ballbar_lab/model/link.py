@@ -59,10 +59,10 @@ class Transducer:
         if not np.isfinite(self.noise_um) or self.noise_um < 0:
             raise InputError(f"noise_um must be ≥ 0, got {self.noise_um!r}")
 
-    def quantise(self, reading_mm) -> np.ndarray:
-        """Round readings to the display resolution."""
+    def quantise(self, reading_mm, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Round readings to the display resolution (into ``out``, which may be the readings)."""
         step = self.resolution_um * 1e-3
-        counts = np.asarray(reading_mm, dtype=float) / step   # a new array, rounded in place
+        counts = np.divide(np.asarray(reading_mm, dtype=float), step, out=out)
         np.round(counts, out=counts)
         counts *= step
         return counts

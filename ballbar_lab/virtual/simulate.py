@@ -21,6 +21,7 @@ from .._checks import finite_array, positive
 from ..model.errormodel import ErrorModel
 from ..errors import InputError
 from ..model.inverse import PlanarChain, planar_ik
+from ..files.checks import normalise_in_place
 from ..files.run import Run
 from ..model.link import LinkSetting, link_for
 from ..model.paths import circle_path, sampling_plan, timed_path
@@ -67,8 +68,8 @@ class VirtualRobot:
         return VirtualRobot(self.nominal, self.errors.remastered(correction_deg))
 
 
-#: Noise values drawn per call of the generator in :func:`gauge_readings`.
-_NOISE_BLOCK = 4096
+#: Samples per block of the noise draws and the joint columns.
+_ROW_BLOCK = 4096
 
 
 def gauge_readings(length_mm: np.ndarray, link: LinkSetting, rng: np.random.Generator) -> np.ndarray:
@@ -79,10 +80,10 @@ def gauge_readings(length_mm: np.ndarray, link: LinkSetting, rng: np.random.Gene
     reading = np.asarray(length_mm, dtype=float) - link.base_length_mm   # in place from here
     reading += link.fixture_reading_mm
     flat = reading.reshape(-1)
-    for k in range(0, flat.size, _NOISE_BLOCK):   # the same draws as one call, without an N-sized one
-        block = flat[k:k + _NOISE_BLOCK]
+    for k in range(0, flat.size, _ROW_BLOCK):   # the same draws as one call, without an N-sized one
+        block = flat[k:k + _ROW_BLOCK]
         block += rng.normal(0.0, tr.noise_um * 1e-3, size=block.shape)
-    reading = tr.quantise(reading)
+    tr.quantise(reading, out=reading)
     tr.check_travel(reading, "simulated reading_mm")
     return reading
 
@@ -100,12 +101,24 @@ def simulate_motion(robot: VirtualRobot, time_s, q_cmd_deg, base_ball_mm, link: 
     length = robot.distance_mm(q, base)
     reading = gauge_readings(length, link, rng)
     link.transducer.check_velocity(t, reading)
-    columns = {"time_s": t, "reading_mm": reading}
-    columns.update({f"q_deg.{j}": q[:, i] for i, j in enumerate(robot.nominal.joint_names)})
+    joints = _joint_columns(q)
+    # the readings and joint columns are this function's own: rounded in place, not copied
+    columns = {"time_s": t, **normalise_in_place(
+        {"reading_mm": reading, **{f"q_deg.{j}": joints[i]
+                                   for i, j in enumerate(robot.nominal.joint_names)}})}
     truth = dict(meta.pop("truth", {}))
     truth.update(errors=robot.errors.to_dict(), base_ball_mm=base.tolist())
     return Run.from_columns(columns, procedure=procedure, simulated=True, acquired=False,
                             link=link.to_dict(), robot=robot.nominal.name, truth=truth, **meta)
+
+
+def _joint_columns(q: np.ndarray) -> np.ndarray:
+    """Joint angles ``(N, dof)`` as contiguous columns ``(dof, N)``, copied a block of rows at a
+    time: each column slice of the ``(N, dof)`` array would stride through all of it."""
+    columns = np.empty((q.shape[1], q.shape[0]))
+    for k in range(0, q.shape[0], _ROW_BLOCK):
+        columns[:, k:k + _ROW_BLOCK] = q[k:k + _ROW_BLOCK].T
+    return columns
 
 
 def simulate_circle(robot: VirtualRobot, base_ball_mm, *, radius_mm: float = 200.0,
@@ -140,8 +153,9 @@ def simulate_circle(robot: VirtualRobot, base_ball_mm, *, radius_mm: float = 200
                        approach_mm=approach_mm)
     t, points, angle, segment = timed_path(path, plan, dwell_s=dwell_s)
     q = planar_ik(chain, points)
-    on_arc = np.flatnonzero(segment == 1)
-    truth = {"arc_start_index": int(on_arc[0]), "arc_end_index": int(on_arc[-1]),
+    # the segment code never decreases along the path: the arc's ends by bisection
+    arc_start, arc_stop = np.searchsorted(segment, 1), np.searchsorted(segment, 1, side="right")
+    truth = {"arc_start_index": int(arc_start), "arc_end_index": int(arc_stop) - 1,
              "programmed_centre_mm": centre.tolist()}
     return simulate_motion(
         robot, t, q, base, link, rng, procedure="circle", nominal_radius_mm=radius,
