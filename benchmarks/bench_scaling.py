@@ -8,9 +8,9 @@ The baseline is the code as it was before the scaling work (commit ``BASELINE``;
 takes another commit, or a folder holding a ``ballbar_lab`` package, e.g. another checkout),
 extracted with ``git archive`` into a temporary folder and run by the same interpreter: each
 (code, size) pair runs in a fresh child process, which times every function (CPU and wall time,
-best of 3; from 10**6 samples on the best of two such children, and a single run for the run
-format, the simulator and identification) and then measures its peak memory with
-``tracemalloc`` (numpy reports its buffers to it).
+best of 3; a single run per child for the run format, the simulator and identification from
+10**6 samples on; from 10**6 on the best of two such children) and then measures its peak
+memory with ``tracemalloc`` (numpy reports its buffers to it).
 """
 
 from __future__ import annotations
@@ -253,18 +253,19 @@ def startup(tree: Path, argv: list, repeats: int) -> float:
 
 
 FUNCS = ["analyse", "iso230_4", "minimum_zone", "sync", "save_load", "simulate", "identify"]
-#: Largest size per function: identification at 10⁷ samples would take minutes and ~5 GiB per
-#: code on a 2-core machine.
-MAX_EXP = {"identify": 6}
-#: Timed once (after a warm-up below 10**7) from 10**6 samples on: seconds to minutes per call.
+#: Largest size per function and code: the baseline's identification at 10⁷ samples would take
+#: about 5 minutes and 10 GiB on a 2-core machine.
+MAX_EXP = {"new": {}, "baseline": {"identify": 6}}
+#: Timed once per child (after a warm-up below 10**7) from 10**6 samples on: seconds to minutes
+#: per call.
 SLOW = {"save_load", "simulate", "identify"}
-#: From 10**6 samples on the other functions get a second pair of children (new, baseline, new,
-#: baseline) and keep the best CPU time of both: other jobs on a shared machine move a single
-#: measurement at 10**7 by up to 1.6x (slopes by ±0.2).
+#: From 10**6 samples on every function gets a second pair of children (new, baseline, new,
+#: baseline) and keeps the best CPU time of both: the same call on this shared 2-core VM varies
+#: by up to 1.6x between runs (slopes by ±0.2).
 ROUNDS = 2
 
 
-def scaling(trees, max_exp, quick, only=None):
+def scaling(trees, max_exp, only=None):
     exps = range(3, max_exp + 1)
     funcs_all = [f for f in FUNCS if only is None or f in only]
     results = {}
@@ -272,11 +273,7 @@ def scaling(trees, max_exp, quick, only=None):
     for e in exps:   # both codes at one size, back to back: they see the same machine load
         for round_ in range(ROUNDS if e >= 6 else 1):
             for label, tree in trees.items():
-                funcs = [f for f in funcs_all if e <= MAX_EXP.get(f, 7)]
-                if label == "baseline" and e == 6:
-                    funcs = [f for f in funcs if f != "identify"] if quick else funcs
-                if round_:
-                    funcs = [f for f in funcs if f not in SLOW]
+                funcs = [f for f in funcs_all if e <= MAX_EXP[label].get(f, 7)]
                 if not funcs:
                     continue
                 spec = ",".join(f"{f}:{1 if e >= 6 and f in SLOW else 3}" for f in funcs)
@@ -297,14 +294,14 @@ def scaling(trees, max_exp, quick, only=None):
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for f in funcs_all:
         for e in exps:
-            if e > MAX_EXP.get(f, 7):
+            if e > max(MAX_EXP[label].get(f, 7) for label in MAX_EXP):
                 continue
             cells = []
             for label in ("new", "baseline"):
                 r = results.get((label, f, e), {})
                 prev = results.get((label, f, e - 1), {})
                 if "cpu_s" not in r:
-                    cells += [r.get("error", "—")[:60], "—", "—", "—"]
+                    cells += [r.get("error", "not run")[:60], "—", "—", "—"]
                     continue
                 slope = (f"{math.log10(r['cpu_s'] / prev['cpu_s']):.2f}" if "cpu_s" in prev
                          and prev["cpu_s"] > 0 else "")
@@ -375,11 +372,11 @@ def main():
         what = "folder" if (Path(args.baseline) / "ballbar_lab").is_dir() else "commit"
         print(f"Machine: {machine()}. Baseline: {what} {args.baseline}.")
         if args.only:
-            return scaling(trees, max_exp, args.quick, args.only.split(","))
+            return scaling(trees, max_exp, args.only.split(","))
         threads(trees)
         interactive(trees)
         start_up(trees, 3 if args.quick else 5)
-        scaling(trees, max_exp, args.quick)
+        scaling(trees, max_exp)
 
 
 if __name__ == "__main__":

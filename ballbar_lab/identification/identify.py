@@ -32,7 +32,8 @@ from scipy.optimize import least_squares
 from .._checks import finite_array
 from ..errors import FitError, InputError
 from .lengthmodel import identifiability, length_jacobian, parse_free
-from ..model._linalg import r_factor, single_threaded
+from .streamed_lm import levenberg_marquardt
+from ..model._linalg import r_factor, r_factor_rows, single_threaded
 from ..model.link import set_link, FIXTURE_LENGTH_MM
 from ..model.robot import RobotModel
 
@@ -101,18 +102,31 @@ def _weights(loss: str, r: np.ndarray, f_scale: float) -> np.ndarray:
     return np.ones_like(r)
 
 
-def _solve(problem: dict, params, fit_idx, x, loss, f_scale):
+def _solve(problem: dict, params, fit_idx, x, loss, f_scale, model=None):
     """Least squares over the parameters ``fit_idx`` (others held at ``x``).
 
-    Returns x, the scipy result, and the model ``(pred, jac)`` at x when the solver evaluated it
-    last (saves one evaluation of the whole model), else None.
+    The plain (linear) loss: Levenberg–Marquardt on the streamed factor of ``[J | f]``
+    (:mod:`~ballbar_lab.identification.streamed_lm`; no N × p Jacobian is held). Robust losses:
+    scipy's trf on the whole Jacobian. Returns x, the solver's result (``status``, ``message``),
+    and the model ``(pred, jac)`` at x when trf evaluated it last (saves one evaluation of the
+    whole model), else None. ``model``: ``(pred, jac)`` at x if known (one evaluation fewer).
     """
     x = x.copy()
     idx = list(fit_idx)
+    if loss == "linear":
+        first = None
+        if model is not None:
+            pred, jac = model
+            first = r_factor(-jac[:, idx], problem["length"] - pred)
+        fit = levenberg_marquardt(_streamed_factor(problem, params, idx, x), x[idx],
+                                  xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=200,
+                                  factor0=first)
+        x[idx] = fit.x
+        return x, fit, None
     cache = {}
-    # The solver sees residuals / sqrt(N): the same minimum, but MINPACK's first trust region
-    # (100 in units of the Jacobian's column norms, which grow as sqrt(N)) no longer shrinks with
-    # the sample count, so the number of steps does not grow with N.
+    # The solver sees residuals / sqrt(N): the same minimum, but the first trust region (in
+    # units of the Jacobian's column norms, which grow as sqrt(N)) no longer shrinks with the
+    # sample count, so the number of steps does not grow with N.
     n = problem["length"].size
     per_sample = 1.0 / np.sqrt(n)
     # One set of N-sized buffers for all evaluations: fresh arrays of 10**6 x p doubles cost
@@ -134,15 +148,33 @@ def _solve(problem: dict, params, fit_idx, x, loss, f_scale):
             cache[key] = (pred, jac, res, sub_buf)
         return cache[key]
 
-    # Levenberg–Marquardt needs half the evaluations of trf here; robust losses need trf
-    method = "lm" if loss == "linear" else "trf"
-    with single_threaded():
+    with single_threaded():   # robust losses: scipy's trf on the whole Jacobian
         res = least_squares(lambda z: evaluate(z)[2], x[idx], jac=lambda z: evaluate(z)[3],
-                            method=method, loss=loss, f_scale=f_scale * per_sample, x_scale="jac",
+                            method="trf", loss=loss, f_scale=f_scale * per_sample, x_scale="jac",
                             xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=200)
     x[idx] = res.x
     last = cache.get(np.asarray(res.x, dtype=float).tobytes())
     return x, res, (last[:2] if last is not None else None)
+
+
+def _streamed_factor(problem: dict, params, idx, x):
+    """``factor(z)`` for :func:`levenberg_marquardt`: the triangular factor of ``[J | f]`` (f the
+    residuals length − prediction, J = df/dz) built a chunk of samples at a time."""
+    k, n = len(idx), problem["length"].size
+
+    def factor(z):
+        full = x.copy()
+        full[idx] = z
+
+        def rows(lo, hi):
+            pred, jac = length_jacobian(problem["robot"], problem["q"][lo:hi], problem["balls"],
+                                        params, full, problem["runs"][lo:hi])
+            block = np.empty((hi - lo, k + 1), order="F")   # factorised without a copy
+            np.negative(jac[:, idx], out=block[:, :k])
+            np.subtract(problem["length"][lo:hi], pred, out=block[:, k])
+            return block
+        return r_factor_rows(rows, n, k + 1)
+    return factor
 
 
 def _fit(robot, q, length, balls, runs, free, *, loss, f_scale_mm, noise_um, max_std, n_runs):
@@ -165,12 +197,15 @@ def _fit(robot, q, length, balls, runs, free, *, loss, f_scale_mm, noise_um, max
         if info.fitted == fit_idx:
             break
         fit_idx = info.fitted
-        x[[k for k in range(p) if k not in fit_idx]] = 0.0   # dropped ones return to nominal
+        dropped = [k for k in range(p) if k not in fit_idx]
+        at_x = (pred, jac) if not np.any(x[dropped]) else None   # the model at x, if x is unchanged
+        x[dropped] = 0.0   # dropped ones return to nominal
         model = None
         if fit_idx:
-            x, res, model = _solve(problem, params, fit_idx, x, "linear", 1.0)
+            x, res, model = _solve(problem, params, fit_idx, x, "linear", 1.0, at_x)
             if loss != "linear":
-                r0 = problem["length"] - model[0] if model is not None else res.fun * np.sqrt(n)
+                model = model or length_jacobian(robot, q, balls, params, x, runs)
+                r0 = problem["length"] - model[0]
                 f_scale = f_scale_mm or max(3 * 1.4826 * np.median(np.abs(r0 - np.median(r0))), floor)
                 x, res, model = _solve(problem, params, fit_idx, x, loss, f_scale)
         pred, jac = model if model is not None else length_jacobian(robot, q, balls, params, x, runs)
@@ -362,7 +397,7 @@ def identify_runs(robot: RobotModel, runs, links=None, base_ball_mm=None, free=(
     balls = np.tile(balls, (len(runs), 1)) if balls.shape == (3,) else balls
     if balls.shape != (len(runs), 3):
         raise InputError(f"base_ball_mm must have shape (3,) or ({len(runs)}, 3), got {balls.shape}")
-    qs, lengths = [], []
+    lengths = []
     for k, (run, link) in enumerate(zip(runs, links)):
         if run.q_deg is None:
             raise InputError(f"run {k} has no q_deg.<joint> columns (commanded joint angles)")
@@ -371,12 +406,16 @@ def identify_runs(robot: RobotModel, runs, links=None, base_ball_mm=None, free=(
         if missing or extra:
             raise InputError(f"run {k}: joints {run.joint_names} do not match the model's "
                              f"{robot.joint_names}")
-        q = np.column_stack([run.column(f"q_deg.{j}") for j in robot.joint_names])
         length = run_lengths_mm(run, link)
-        if length.size != q.shape[0]:
-            raise InputError(f"run {k}: {length.size} lengths for {q.shape[0]} samples")
-        qs.append(finite_array(q, f"run {k} q_deg"))
+        if length.size != len(run):
+            raise InputError(f"run {k}: {length.size} lengths for {len(run)} samples")
         lengths.append(length)
+    q = np.empty((sum(len(run) for run in runs), robot.dof))   # filled once, column by column
+    start = 0
+    for k, run in enumerate(runs):
+        for i, j in enumerate(robot.joint_names):
+            q[start:start + len(run), i] = finite_array(run.column(f"q_deg.{j}"), f"run {k} q_deg")
+        start += len(run)
     index = np.concatenate([np.full(len(l_), k) for k, l_ in enumerate(lengths)])
-    return _fit(robot, np.vstack(qs), np.concatenate(lengths), balls, index, free, loss=loss,
+    return _fit(robot, q, np.concatenate(lengths), balls, index, free, loss=loss,
                 f_scale_mm=f_scale_mm, noise_um=noise_um, max_std=max_std, n_runs=len(runs))

@@ -123,10 +123,13 @@ def parse_free(robot: RobotModel, free, n_runs: int = 1) -> list[Param]:
     return out
 
 
-def _corrected(robot: RobotModel, params, x, balls, runs):
-    """The arm with the joint/tool increments, each sample's base ball and the length offset."""
-    geometry, base, offset = {}, balls[runs].copy(), np.zeros(runs.shape[0])
-    masks = [np.ones(runs.shape[0], bool) if p.runs is None else np.isin(runs, p.runs) for p in params]
+def _corrected(robot: RobotModel, params, x, balls):
+    """The arm with the joint/tool increments, each run's base ball and length offset, and for
+    each parameter the runs it belongs to (per run, not per sample: no N-sized arrays)."""
+    n_runs = balls.shape[0]
+    geometry, base, offset = {}, balls.copy(), np.zeros(n_runs)
+    masks = [np.ones(n_runs, bool) if p.runs is None else np.isin(np.arange(n_runs), p.runs)
+             for p in params]
     for p, v, m in zip(params, x, masks):
         if p.kind in _JOINT_KINDS or p.kind == "tool_mm":
             key = (f"{_JOINT_KINDS[p.kind]}.{robot.joint_names[p.index]}" if p.kind != "tool_mm"
@@ -177,15 +180,15 @@ def length_jacobian(robot: RobotModel, q_deg, base_ball_mm, params: list[Param],
     x = np.zeros(len(params)) if values is None else np.asarray(values, dtype=float)
     runs = np.zeros(q.shape[0], dtype=int) if run_index is None else np.asarray(run_index)
     balls = np.atleast_2d(np.asarray(base_ball_mm, dtype=float))
-    model, base, offset, masks = _corrected(robot, params, x, balls, runs)
+    model, base, offset, masks = _corrected(robot, params, x, balls)
     length = np.empty(q.shape[0])
     jac = np.empty((q.shape[0], len(params))) if out is None else out
     # Blocks of poses keep the (n, dof, 3) intermediates in cache: linear time, bounded memory.
     for lo in range(0, q.shape[0], _BLOCK_POSES):
         rows = slice(lo, lo + _BLOCK_POSES)
-        length[rows], jac[rows] = _block(model, params, q[rows], base[rows],
-                                         [m[rows] for m in masks])
-    length += offset
+        run = runs[rows]
+        length[rows], jac[rows] = _block(model, params, q[rows], base[run], [m[run] for m in masks])
+        length[rows] += offset[run]
     return length, jac
 
 
