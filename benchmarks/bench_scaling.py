@@ -167,16 +167,15 @@ from ballbar_lab.analysis.polar import harmonics
 rng = np.random.default_rng(0)
 th = np.sort(rng.uniform(0, 360, 1000)); r = 200 + 0.002 * np.cos(np.radians(2 * th))
 cases = {"harmonics": lambda: harmonics(th, r - 200.0), "analyse_circle": lambda: analyse_circle(th, r, 200.0)}
-def best(fn, k=30):
-    fn(); b = 1e9
-    for _ in range(k):
-        t0 = time.perf_counter(); fn(); b = min(b, time.perf_counter() - t0)
-    return b
+def once(fn):
+    t0 = time.perf_counter(); fn(); return time.perf_counter() - t0
 out = {}
-for name, fn in cases.items():
-    default = best(fn)
-    with threadpool_limits(1):
-        one = best(fn)
+for name, fn in cases.items():   # interleaved, so that both see the same machine
+    fn(); default = one = 1e9
+    for _ in range(60):
+        default = min(default, once(fn))
+        with threadpool_limits(1):
+            one = min(one, once(fn))
     out[name] = [default, one]
 print(json.dumps(out))
 ''')
@@ -335,7 +334,7 @@ def start_up(trees, repeats):
 
 
 def threads(trees):
-    print("\n### One BLAS thread against the default (1 000 points, best of 30)\n")
+    print("\n### One BLAS thread against the default (1 000 points, best of 60, interleaved)\n")
     print("| function | code | default threads ms | one thread ms | default / one |")
     print("|---|---|---:|---:|---:|")
     for label, tree in trees.items():
@@ -362,7 +361,7 @@ def main():
     ap.add_argument("--max-exp", type=int, default=7, help="largest size 10**k (default 7)")
     ap.add_argument("--quick", action="store_true", help="sizes up to 10**5, fewer repeats")
     ap.add_argument("--only", help="comma-separated functions of the scaling table (no other "
-                    f"tables), of: {','.join(FUNCS)}")
+                    f"tables), of: {','.join(FUNCS)}; or 'threads' for that table alone")
     ap.add_argument("--baseline", default=BASELINE, help="commit, or a folder holding a "
                     f"ballbar_lab package, to compare with (default {BASELINE})")
     args = ap.parse_args()
@@ -371,6 +370,8 @@ def main():
         trees = {"new": ROOT, "baseline": baseline_tree(Path(tmp), args.baseline)}
         what = "folder" if (Path(args.baseline) / "ballbar_lab").is_dir() else "commit"
         print(f"Machine: {machine()}. Baseline: {what} {args.baseline}.")
+        if args.only == "threads":
+            return threads(trees)
         if args.only:
             return scaling(trees, max_exp, args.only.split(","))
         threads(trees)
