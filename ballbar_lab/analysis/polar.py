@@ -165,7 +165,8 @@ def _lstsq(th_deg, ks, y, what, factor=None):
         for lo in range(0, n, _CHUNK):
             hi = min(lo + _CHUNK, n)
             np.subtract(y[lo:hi], design(lo, hi) @ coef, out=res[lo:hi])
-    s2 = (res @ res) / (n - k) if n > k else np.inf
+        # a threaded dot of a long vector leaves BLAS threads spinning after it returns
+        s2 = (res @ res) / (n - k) if n > k else np.inf
     cov = s2 * ((vt.T / s ** 2) @ vt) / np.outer(cols, cols) if n > k else np.full((k, k), np.inf)
     return coef, res, cov
 

@@ -211,7 +211,8 @@ def _fit(robot, q, length, balls, runs, free, *, loss, f_scale_mm, noise_um, max
         pred, jac = model if model is not None else length_jacobian(robot, q, balls, params, x, runs)
         r = length - pred
         w = _weights(loss, r, f_scale)
-        sigma = max(float(np.sqrt(w @ r ** 2 / max(w.sum() - len(fit_idx), 1.0))), floor)
+        with single_threaded():   # a threaded dot leaves BLAS threads spinning after it
+            sigma = max(float(np.sqrt(w @ r ** 2 / max(w.sum() - len(fit_idx), 1.0))), floor)
     r = length - pred
     w = _weights(loss, r, f_scale)
     fitted = list(fit_idx)   # if the decision still moved on the last pass, report within the fit
@@ -219,7 +220,8 @@ def _fit(robot, q, length, balls, runs, free, *, loss, f_scale_mm, noise_um, max
     names = [params[k].name for k in ident]
     if fitted:
         rw = r_factor(jac[:, fitted] * np.sqrt(w)[:, None])   # (J W^1/2) = Q R: R^T R = J^T W J
-        s2 = float(w @ r ** 2 / max(w.sum() - len(fitted), 1.0))
+        with single_threaded():
+            s2 = float(w @ r ** 2 / max(w.sum() - len(fitted), 1.0))
         cov_f = s2 * np.linalg.pinv(rw.T @ rw)
         pos = [fitted.index(k) for k in ident]
         cov = cov_f[np.ix_(pos, pos)]
