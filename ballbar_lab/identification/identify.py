@@ -102,6 +102,13 @@ def _weights(loss: str, r: np.ndarray, f_scale: float) -> np.ndarray:
     return np.ones_like(r)
 
 
+def _weighted_variance(w: np.ndarray, r: np.ndarray, n_fitted: int) -> float:
+    """``sum(w r**2) / (sum(w) - n_fitted)`` (at least 1 in the denominator), single-threaded:
+    a threaded BLAS dot of a long vector leaves its threads spinning after it returns."""
+    with single_threaded():
+        return float(w @ r ** 2 / max(w.sum() - n_fitted, 1.0))
+
+
 def _solve(problem: dict, params, fit_idx, x, loss, f_scale, model=None):
     """Least squares over the parameters ``fit_idx`` (others held at ``x``).
 
@@ -211,8 +218,7 @@ def _fit(robot, q, length, balls, runs, free, *, loss, f_scale_mm, noise_um, max
         pred, jac = model if model is not None else length_jacobian(robot, q, balls, params, x, runs)
         r = length - pred
         w = _weights(loss, r, f_scale)
-        with single_threaded():   # a threaded dot leaves BLAS threads spinning after it
-            sigma = max(float(np.sqrt(w @ r ** 2 / max(w.sum() - len(fit_idx), 1.0))), floor)
+        sigma = max(float(np.sqrt(_weighted_variance(w, r, len(fit_idx)))), floor)
     r = length - pred
     w = _weights(loss, r, f_scale)
     fitted = list(fit_idx)   # if the decision still moved on the last pass, report within the fit
@@ -220,8 +226,7 @@ def _fit(robot, q, length, balls, runs, free, *, loss, f_scale_mm, noise_um, max
     names = [params[k].name for k in ident]
     if fitted:
         rw = r_factor(jac[:, fitted] * np.sqrt(w)[:, None])   # (J W^1/2) = Q R: R^T R = J^T W J
-        with single_threaded():
-            s2 = float(w @ r ** 2 / max(w.sum() - len(fitted), 1.0))
+        s2 = _weighted_variance(w, r, len(fitted))
         cov_f = s2 * np.linalg.pinv(rw.T @ rw)
         pos = [fitted.index(k) for k in ident]
         cov = cov_f[np.ix_(pos, pos)]
